@@ -1,0 +1,38 @@
+"""Human-readable summaries printed by the CLI."""
+
+from __future__ import annotations
+
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.model import Model
+
+
+def model_summary(model: Model) -> str:
+    """DoF table, masses, hover thrust needed vs available, allocation rank."""
+    cfg = model.config
+    lines = [f"model {cfg.name!r}: {cfg.description}", f"config hash {cfg.digest()[:16]}", ""]
+    lines.append(f"{'#':>2}  {'coordinate':<12} {'block':<6} {'unit':<4} meaning [frame]")
+    for i, c in enumerate(co.COORDINATES):
+        lines.append(f"{i:>2}  {c.name:<12} {c.block:<6} {c.unit:<4} {c.meaning} [{c.frame}]")
+    lines.append(f"index sets: guard {co.GUARD}, body (q_u) {co.BODY}, wings (a, prescribed) {co.WINGS}")
+    lines.append("")
+    weight, available = model.hover_thrust()
+    lines.append(
+        f"mass: guard {cfg.guard.mass * 1e3:.1f} g + Aerobat {cfg.aerobat_mass * 1e3:.1f} g "
+        f"= {cfg.total_mass * 1e3:.1f} g"
+    )
+    margin = available / weight
+    verdict = "thrusters alone can lift the system" if margin > 1 else "Aerobat's lift is needed to hover"
+    lines.append(
+        f"hover: weight {weight:.3f} N, largest upward thrust (guard level) {available:.3f} N, "
+        f"ratio {margin:.2f} ({verdict})"
+    )
+    lines.append(f"thrust allocation: {model.allocation.describe()}")
+    g = model.gait
+    lines.append(f"gait: {g.harmonics} Fourier harmonics at {g.frequency:g} Hz")
+    D, H = model.functions["mass_matrix"], model.functions["bias_forces"]
+    lines.append(
+        f"generated: D {D.n_instructions()} and H {H.n_instructions()} instructions, "
+        f"free dynamics {model.free_dynamics.n_instructions()}"
+        + (f"; derived in {model.derive_seconds:.2f} s" if model.derive_seconds == model.derive_seconds else "")
+    )
+    return "\n".join(lines)

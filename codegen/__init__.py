@@ -1,0 +1,1 @@
+"""aerobat.codegen — see DESIGN.md; not yet implemented (later issues)."""

@@ -1,0 +1,1 @@
+"""aerobat.design — see DESIGN.md; not yet implemented (later issues)."""

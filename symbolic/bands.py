@@ -1,0 +1,66 @@
+"""The rubber bands between the guard and Aerobat's body.
+
+Band j runs from ``guard_anchor`` (guard frame) to ``body_anchor`` (body frame). Its
+vector in the guard frame, d_j = p_mount + p_A + R_guard_body r_body_anchor - r_guard_anchor,
+depends on Aerobat's relative pose only, so the bands' generalized forces appear in the
+body rows; the guard feels them through the coupling of the equations of motion.
+
+V_band = sum_j 1/2 k_j (|d_j| - l_j)^2 (DESIGN.md §3; the paper's Eq. 7 is the case of
+coincident anchors and l_j = 0), Rayleigh damping R = sum_j 1/2 c_j (d/dt |d_j|)^2.
+The length is evaluated as sqrt(d.d + eps^2) with eps = 1e-9 m so that a zero-rest-length
+band stays differentiable at |d| = 0 (an error below 1e-18 m^2 in the potential).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
+
+from aerobat.config import Config
+
+EPS_LENGTH = 1e-9  # m, regularisation of |d| (see module docstring)
+
+
+def band_vectors(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
+    """d_j in the guard frame (from guard anchor to body anchor). [m]"""
+    # the body's pose relative to the guard link: involves q_u only
+    b = forward_kinematics(tree, q, root=tree.link_of("guard"))[tree.link_of("body")]
+    R_guard_body, p_guard_body = b.R, b.p
+    out = []
+    for band in cfg.bands:
+        rb = ca.DM(np.asarray(band.body_anchor, float))
+        rg = ca.DM(np.asarray(band.guard_anchor, float))
+        out.append(p_guard_body + R_guard_body @ rb - rg)
+    return out
+
+
+def band_lengths(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
+    """|d_j| (regularised). [m]"""
+    return [ca.sqrt(ca.dot(d, d) + EPS_LENGTH**2) for d in band_vectors(cfg, tree, q)]
+
+
+def band_potential(cfg: Config, tree: KinematicTree, q: Any) -> ca.SX:
+    """V_band(q). [J]"""
+    V: Any = 0
+    for band, L in zip(cfg.bands, band_lengths(cfg, tree, q), strict=True):
+        if band.stiffness:
+            V = V + 0.5 * band.stiffness * (L - band.rest_length) ** 2
+    return V
+
+
+def band_rayleigh(cfg: Config, tree: KinematicTree, q: Any, dq: Any) -> ca.SX:
+    """Rayleigh dissipation function R(q, dq) of the bands' axial damping. [W]"""
+    Rf: Any = 0
+    for band, L in zip(cfg.bands, band_lengths(cfg, tree, q), strict=True):
+        if band.damping:
+            Ldot = ca.jtimes(L, q, dq)
+            Rf = Rf + 0.5 * band.damping * Ldot**2
+    return Rf
+
+
+def band_tensions(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
+    """Axial tension k (|d| - l0) of each band (negative = pushing). [N]"""
+    return [b.stiffness * (L - b.rest_length) for b, L in zip(cfg.bands, band_lengths(cfg, tree, q), strict=True)]

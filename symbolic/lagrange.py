@@ -1,0 +1,81 @@
+"""The Lagrangian — the definition of the model's equations of motion.
+
+T(q, dq) = sum_bodies 1/2 m v_c.v_c + 1/2 w.(J_c w), with the centre-of-mass velocity
+v_c = d/dt p_c and the body-frame angular velocity [w]x = R^T dR/dt, both from the
+forward kinematics (jtimes), never typed by hand. V(q) = gravity on every body + bands.
+
+Euler–Lagrange (DESIGN.md §3): D(q) = d^2T/ddq^2 and
+H(q, dq) = d/dt(dL/ddq) - dL/dq evaluated at ddq = 0 = (dD/dt) dq - dT/dq + dV/dq,
+so that D ddq + H = tau. The generated functions use the recursive algorithms of
+:mod:`aerobat.symbolic.recursive`; the tests check them against this module.
+
+C(q, dq) by Christoffel symbols of the first kind on request:
+C_ij = sum_k 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i) dq_k, so that C dq + G = H and
+dD/dt - 2C is skew-symmetric.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+from aerobat.symbolic.bands import band_potential
+from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
+from aerobat.symbolic.spatial import vee
+
+from aerobat.config import Config
+
+
+def kinetic_energy(tree: KinematicTree, q: Any, dq: Any) -> ca.SX:
+    """T(q, dq). [J]"""
+    T: Any = 0
+    for pose, j in zip(forward_kinematics(tree, q), tree.joints, strict=True):
+        if j.body is None:
+            continue
+        b = tree.bodies[j.body]
+        p_com = pose.p + pose.R @ ca.DM(b.com)
+        v = ca.jtimes(p_com, q, dq)
+        w = vee(pose.R.T @ ca.jtimes(pose.R, q, dq))
+        T = T + 0.5 * b.mass * ca.dot(v, v) + 0.5 * ca.dot(w, ca.DM(b.inertia) @ w)
+    return T
+
+
+def gravity_potential(cfg: Config, tree: KinematicTree, q: Any) -> ca.SX:
+    """sum_bodies m g z_com (world z up). [J]"""
+    V: Any = 0
+    for pose, j in zip(forward_kinematics(tree, q), tree.joints, strict=True):
+        if j.body is None:
+            continue
+        b = tree.bodies[j.body]
+        z = pose.p[2] + (pose.R @ ca.DM(b.com))[2]
+        V = V + b.mass * cfg.environment.gravity * z
+    return V
+
+
+def potential_energy(cfg: Config, tree: KinematicTree, q: Any) -> ca.SX:
+    """V(q) = gravity + bands. [J]"""
+    return gravity_potential(cfg, tree, q) + band_potential(cfg, tree, q)
+
+
+def euler_lagrange(cfg: Config, tree: KinematicTree, q: Any, dq: Any) -> tuple[ca.SX, ca.SX]:
+    """(D, H) by the definition: D = hessian of T in dq, H = dD/dt dq - dT/dq + dV/dq."""
+    T = kinetic_energy(tree, q, dq)
+    V = potential_energy(cfg, tree, q)
+    p = ca.gradient(T, dq)  # generalized momentum D dq
+    D = ca.jacobian(p, dq)
+    H = ca.jtimes(p, q, dq) - ca.gradient(T, q) + ca.gradient(V, q)
+    return D, H
+
+
+def christoffel_coriolis(D: ca.SX, q: Any, dq: Any) -> ca.SX:
+    """C(q, dq) from D(q) by Christoffel symbols of the first kind."""
+    n = D.shape[0]
+    dD = [ca.jacobian(D[:, j], q) for j in range(n)]  # dD[j][i, k] = dD_ij/dq_k
+    C = ca.SX.zeros(n, n)
+    for i in range(n):
+        for j in range(n):
+            c = 0
+            for k in range(n):
+                c = c + 0.5 * (dD[j][i, k] + dD[k][i, j] - dD[i][j, k]) * dq[k]
+            C[i, j] = c
+    return C

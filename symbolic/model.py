@@ -1,0 +1,278 @@
+"""The Model: named CasADi Functions of the 14-DoF system, derived from a Config.
+
+:func:`derive` builds it; :func:`save_model` / :func:`load_model` write and read the
+``model/`` folder (``*.casadi`` files loadable by ``casadi.Function.load`` plus
+``model.json``), the contract later stages rely on.
+
+Equations (DESIGN.md §3, the paper's Eq. 4 corrected: ddot a instead of dot a, and
++J^T y): D(q) ddq + H(q, dq) = B(q) u + Q_damping(q, dq) + Q_ext, with the partition
+f = guard ∪ body (12 free coordinates) and a = wings (prescribed):
+
+    D_ff ddq_f = -D_fa dda - H_f + B_f u + Q_damping,f + Q_ext,f.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.bands import band_potential, band_rayleigh
+from aerobat.symbolic.gait import Gait, fit_gait
+from aerobat.symbolic.kinematics import KinematicTree, build_tree, forward_kinematics, named_points
+from aerobat.symbolic.lagrange import christoffel_coriolis, kinetic_energy, potential_energy
+from aerobat.symbolic.linalg import cholesky_solve
+from aerobat.symbolic.recursive import crba, rnea
+from aerobat.symbolic.thrusters import Allocation, allocation, thrust_map, wrench_matrix
+
+import aerobat
+from aerobat.config import Config, config_from_dict
+from aerobat.errors import ArtefactError
+from aerobat.io import atomic_folder, write_json
+
+MODEL_JSON = "model.json"
+SCHEMA_VERSION = 1
+
+# name: (docstring) — the saved catalogue; inputs/outputs are named on the Functions.
+CATALOGUE: dict[str, str] = {
+    "mass_matrix": "D(q), 14x14 symmetric positive definite [kg, kg m, kg m^2]",
+    "bias_forces": "H(q, dq) = C(q, dq) dq + G(q), 14 [N, N m]",
+    "gravity_forces": "G(q) = dV/dq (gravity and bands), 14 [N, N m]",
+    "damping_forces": "Q_damping(q, dq) = -dR/ddq (band Rayleigh damping), 14 [N, N m]",
+    "kinetic_energy": "T(q, dq) [J]",
+    "potential_energy": "V(q) = gravity + bands [J]",
+    "thrust_map": "B(q), 14 x n_thrusters: generalized force per newton of thrust",
+    "free_dynamics": "ddq_f (12) of the free coordinates with prescribed wing accelerations dda",
+    "free_dynamics_ext": "free_dynamics with external generalized forces Q (14) added",
+    "forward_dynamics": "ddq (14) of D ddq + H = tau + Q_damping with every coordinate free",
+    "D_g": "guard block D_gg (6x6)",
+    "D_gu": "guard-body block D_gu (6x6)",
+    "D_ga": "guard-wings block D_ga (6x2)",
+    "D_u": "body block D_u (6x6), the paper's D_u",
+    "D_ua": "body-wings block D_ua (6x2), the paper's D_ua",
+    "H_g": "guard rows of H (6)",
+    "H_u": "body rows of H (6), the paper's H_u",
+    "gait": "prescribed wing trajectory a(t), da(t), dda(t) (2 each) [rad, rad/s, rad/s^2]",
+    "body_poses": "world poses (R_world_<body>, p_world_<body>) of the six rigid bodies",
+    "points": "world positions of the named points (band anchors, thrusters, wing points) [m]",
+}
+
+
+@dataclass(frozen=True)
+class Model:
+    """The derived model: configuration, gait, thruster allocation and named Functions.
+
+    Functions (see :data:`CATALOGUE`): ``mass_matrix(q)->D``, ``bias_forces(q,dq)->H``,
+    ``kinetic_energy(q,dq)->T``, ``potential_energy(q)->V``, ``thrust_map(q)->B``,
+    ``free_dynamics(q,dq,u,dda)->ddq_free`` and the partition blocks.
+    """
+
+    config: Config
+    gait: Gait
+    allocation: Allocation
+    functions: dict[str, ca.Function]
+    derive_seconds: float = field(default=float("nan"), compare=False)
+
+    def __getitem__(self, name: str) -> ca.Function:
+        try:
+            return self.functions[name]
+        except KeyError:
+            raise KeyError(f"no function {name!r}; the model has {', '.join(self.functions)}") from None
+
+    @property
+    def mass_matrix(self) -> ca.Function:
+        return self.functions["mass_matrix"]
+
+    @property
+    def bias_forces(self) -> ca.Function:
+        return self.functions["bias_forces"]
+
+    @property
+    def thrust_map(self) -> ca.Function:
+        return self.functions["thrust_map"]
+
+    @property
+    def free_dynamics(self) -> ca.Function:
+        return self.functions["free_dynamics"]
+
+    @property
+    def n_thrusters(self) -> int:
+        return len(self.config.thrusters)
+
+    @property
+    def tree(self) -> KinematicTree:
+        """The kinematic tree (rebuilt from the configuration)."""
+        return build_tree(self.config)
+
+    def coriolis_matrix(self) -> ca.Function:
+        """C(q, dq) by Christoffel symbols of D, as ``coriolis_matrix(q,dq)->C``."""
+        q, dq = ca.SX.sym("q", co.NQ), ca.SX.sym("dq", co.NQ)
+        D = self.mass_matrix(q)
+        return ca.Function("coriolis_matrix", [q, dq], [christoffel_coriolis(D, q, dq)], ["q", "dq"], ["C"])
+
+    def hover_thrust(self) -> tuple[float, float]:
+        """(weight of guard + Aerobat [N], largest upward thrust with the guard level [N])."""
+        W = wrench_matrix(self.config)
+        fmax = np.array([t.f_max for t in self.config.thrusters])
+        fmin = np.array([t.f_min for t in self.config.thrusters])
+        up = W[2, :]
+        available = float(np.sum(np.where(up > 0, up * fmax, up * fmin)))
+        return self.config.total_mass * self.config.environment.gravity, available
+
+
+def _fn(name: str, inputs: list[tuple[str, Any]], outputs: list[tuple[str, Any]]) -> ca.Function:
+    return ca.Function(
+        name,
+        [v for _, v in inputs],
+        [ca.cse(e) if isinstance(e, ca.SX) else e for _, e in outputs],
+        [n for n, _ in inputs],
+        [n for n, _ in outputs],
+    )
+
+
+def derive(cfg: Config) -> Model:
+    """Derive the model of configuration ``cfg`` (see the module docstring)."""
+    t0 = time.perf_counter()
+    tree = build_tree(cfg)
+    g = cfg.environment.gravity
+    nu = len(cfg.thrusters)
+    q, dq = ca.SX.sym("q", co.NQ), ca.SX.sym("dq", co.NQ)
+    u, dda, Q, tau = ca.SX.sym("u", nu), ca.SX.sym("dda", 2), ca.SX.sym("Q", co.NQ), ca.SX.sym("tau", co.NQ)
+    t = ca.SX.sym("t")
+    zero = ca.SX.zeros(co.NQ)
+
+    D = crba(tree, q)
+    G_band = ca.gradient(band_potential(cfg, tree, q), q)
+    H = rnea(tree, q, dq, zero, g) + G_band
+    G = rnea(tree, q, zero, zero, g) + G_band
+    Qd = -ca.gradient(band_rayleigh(cfg, tree, q, dq), dq) if any(b.damping for b in cfg.bands) else zero
+    B = thrust_map(cfg, tree, q, dq)
+
+    F, A, Gd, U = co.FREE, co.WINGS, co.GUARD, co.BODY
+    rhs = -D[F, A] @ dda - H[F] + B[F, :] @ u + Qd[F]
+    ddq_free = cholesky_solve(D[F, F], rhs)
+    ddq_free_ext = cholesky_solve(D[F, F], rhs + Q[F])
+    ddq_all = cholesky_solve(D, tau - H + Qd)
+
+    gait = fit_gait(cfg.gait.harmonics, cfg.gait.frequency)
+    a, da, dda_t = gait.symbolic(t)
+
+    poses = forward_kinematics(tree, q)
+    pose_out: list[tuple[str, Any]] = []
+    for body in tree.bodies:
+        pose = poses[tree.link_of(body)]
+        pose_out += [(f"R_world_{body}", pose.R), (f"p_world_{body}", pose.p)]
+    point_out = []
+    for pname, (body, r) in named_points(cfg).items():
+        pose = poses[tree.link_of(body)]
+        point_out.append((f"p_world_{pname}", pose.p + pose.R @ ca.DM(r)))
+
+    f = {
+        "mass_matrix": _fn("mass_matrix", [("q", q)], [("D", D)]),
+        "bias_forces": _fn("bias_forces", [("q", q), ("dq", dq)], [("H", H)]),
+        "gravity_forces": _fn("gravity_forces", [("q", q)], [("G", G)]),
+        "damping_forces": _fn("damping_forces", [("q", q), ("dq", dq)], [("Q_damping", Qd)]),
+        "kinetic_energy": _fn("kinetic_energy", [("q", q), ("dq", dq)], [("T", kinetic_energy(tree, q, dq))]),
+        "potential_energy": _fn("potential_energy", [("q", q)], [("V", potential_energy(cfg, tree, q))]),
+        "thrust_map": _fn("thrust_map", [("q", q)], [("B", B)]),
+        "free_dynamics": _fn("free_dynamics", [("q", q), ("dq", dq), ("u", u), ("dda", dda)], [("ddq_free", ddq_free)]),
+        "free_dynamics_ext": _fn(
+            "free_dynamics_ext",
+            [("q", q), ("dq", dq), ("u", u), ("dda", dda), ("Q", Q)],
+            [("ddq_free", ddq_free_ext)],
+        ),
+        "forward_dynamics": _fn("forward_dynamics", [("q", q), ("dq", dq), ("tau", tau)], [("ddq", ddq_all)]),
+        "D_g": _fn("D_g", [("q", q)], [("D_g", D[Gd, Gd])]),
+        "D_gu": _fn("D_gu", [("q", q)], [("D_gu", D[Gd, U])]),
+        "D_ga": _fn("D_ga", [("q", q)], [("D_ga", D[Gd, A])]),
+        "D_u": _fn("D_u", [("q", q)], [("D_u", D[U, U])]),
+        "D_ua": _fn("D_ua", [("q", q)], [("D_ua", D[U, A])]),
+        "H_g": _fn("H_g", [("q", q), ("dq", dq)], [("H_g", H[Gd])]),
+        "H_u": _fn("H_u", [("q", q), ("dq", dq)], [("H_u", H[U])]),
+        "gait": _fn("gait", [("t", t)], [("a", a), ("da", da), ("dda", dda_t)]),
+        "body_poses": _fn("body_poses", [("q", q)], pose_out),
+        "points": _fn("points", [("q", q)], point_out),
+    }
+    return Model(cfg, gait, allocation(cfg), f, time.perf_counter() - t0)
+
+
+# --- saving and loading --------------------------------------------------------------
+
+
+def model_json(model: Model) -> dict[str, Any]:
+    """The content of ``model.json``."""
+    cfg = model.config
+    weight, available = model.hover_thrust()
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "toolbox_version": aerobat.__version__,
+        "casadi_version": ca.__version__,
+        "config_hash": cfg.digest(),
+        "coordinates": co.table(),
+        "index_sets": {"guard": co.GUARD, "body": co.BODY, "wings": co.WINGS, "free": co.FREE},
+        "parameters": cfg.to_dict(),
+        "total_mass": cfg.total_mass,
+        "aerobat_mass": cfg.aerobat_mass,
+        "hover": {"weight_N": weight, "max_upward_thrust_N": available},
+        "thrusters": [t.name for t in cfg.thrusters],
+        "allocation": {
+            "rank": model.allocation.rank,
+            "singular_values": model.allocation.singular_values.tolist(),
+            "description": model.allocation.describe(),
+        },
+        "gait": {"frequency": model.gait.frequency, "coefficients": model.gait.coefficients.tolist()},
+        "functions": {
+            name: {
+                "file": f"{name}.casadi",
+                "doc": CATALOGUE[name],
+                "inputs": {fn.name_in(i): list(fn.size_in(i)) for i in range(fn.n_in())},
+                "outputs": {fn.name_out(i): list(fn.size_out(i)) for i in range(fn.n_out())},
+            }
+            for name, fn in model.functions.items()
+        },
+    }
+
+
+def save_model(model: Model, out_dir: str | Path) -> Path:
+    """Write ``out_dir/model/`` atomically; return its path."""
+    target = Path(out_dir) / "model"
+    with atomic_folder(target) as tmp:
+        for name, fn in model.functions.items():
+            fn.save(str(tmp / f"{name}.casadi"))
+        write_json(tmp / MODEL_JSON, model_json(model))
+    return target
+
+
+def load_model(folder: str | Path) -> Model:
+    """Load a model folder written by :func:`save_model` (``folder`` may be the build
+    folder containing ``model/`` or the ``model/`` folder itself)."""
+    folder = Path(folder)
+    if not (folder / MODEL_JSON).is_file() and (folder / "model" / MODEL_JSON).is_file():
+        folder = folder / "model"
+    meta_path = folder / MODEL_JSON
+    if not meta_path.is_file():
+        raise ArtefactError(f"{folder}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ArtefactError(f"{meta_path}: corrupt JSON ({exc})") from exc
+    if meta.get("schema_version") != SCHEMA_VERSION:
+        raise ArtefactError(
+            f"{meta_path}: schema_version = {meta.get('schema_version')!r}, this toolbox reads {SCHEMA_VERSION}"
+        )
+    cfg = config_from_dict(meta["parameters"])
+    if cfg.digest() != meta["config_hash"]:
+        raise ArtefactError(f"{meta_path}: config_hash does not match its parameters (edited by hand?)")
+    functions = {}
+    for name, info in meta["functions"].items():
+        path = folder / info["file"]
+        if not path.is_file():
+            raise ArtefactError(f"{path}: missing; the model folder is incomplete")
+        functions[name] = ca.Function.load(str(path))
+    gait = Gait(np.asarray(meta["gait"]["coefficients"], float), float(meta["gait"]["frequency"]))
+    return Model(cfg, gait, allocation(cfg), functions)

@@ -1,0 +1,38 @@
+"""Shared fixtures: the derived models are built once per test session."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from aerobat.symbolic.model import Model, derive
+
+from aerobat.config import Config, load_config
+
+
+@pytest.fixture(scope="session")
+def paper_config() -> Config:
+    return load_config("paper")
+
+
+@pytest.fixture(scope="session")
+def paper_model(paper_config: Config) -> Model:
+    return derive(paper_config)
+
+
+@pytest.fixture(scope="session")
+def lumped_model() -> Model:
+    return derive(load_config("paper-lumped"))
+
+
+@pytest.fixture(params=["paper", "paper-lumped"], scope="session")
+def any_model(request: pytest.FixtureRequest, paper_model: Model, lumped_model: Model) -> Model:
+    return paper_model if request.param == "paper" else lumped_model
+
+
+def random_state(rng: np.random.Generator, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """A random (q, dq) away from the Euler singularities (|pitch| <= 1.2 rad)."""
+    q = rng.uniform(-1.0, 1.0, 14) * scale
+    q[[4, 10]] = rng.uniform(-1.2, 1.2, 2)
+    q[[6, 7, 8]] *= 0.05  # Aerobat within a few cm of its mount point
+    dq = rng.normal(0.0, 1.0, 14) * scale
+    return q, dq
