@@ -106,9 +106,9 @@ class WingConfig:
     the shoulder; the distal segment folds by the fold angle about the same axis at the
     elbow (the outboard end of the proximal segment)."""
 
-    shoulder: Vec3 = _f("left shoulder joint in the body frame (y > 0)", "m")
     proximal: WingSegmentConfig = field(metadata={"doc": "proximal segment"})
     distal: WingSegmentConfig = field(metadata={"doc": "distal segment"})
+    shoulder: Vec3 = _f("left shoulder joint in the body frame (y > 0)", "m")
 
 
 @dataclass(frozen=True)

@@ -67,9 +67,10 @@ class Gait:
 
     def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(a, da, dda) at times t, each (len(t), 2). [rad, rad/s, rad/s^2]"""
-        return tuple(self._basis(t, k) @ self.coefficients.T for k in range(3))  # type: ignore[return-value]
+        a, da, dda = (self._basis(t, k) @ self.coefficients.T for k in range(3))
+        return a, da, dda
 
-    def symbolic(self, t: Any) -> tuple[ca.SX, ca.SX, ca.SX]:
+    def symbolic(self, t: Any) -> tuple[Any, Any, Any]:
         """(a, da, dda) as CasADi expressions of the time symbol ``t``."""
         C = ca.DM(self.coefficients)
         out = []

@@ -135,7 +135,7 @@ def build_tree(cfg: Config) -> KinematicTree:
     return KinematicTree(joints, bodies_from_config(cfg))
 
 
-def joint_transform(j: Joint, qj: Any) -> tuple[ca.SX, ca.SX]:
+def joint_transform(j: Joint, qj: Any) -> tuple[Any, Any]:
     """(R_parent_link, p_parent_link) of joint ``j`` at joint variable ``qj`` (sign applied)."""
     x = j.sign * qj
     Rp = ca.DM(j.R_place)
@@ -183,7 +183,7 @@ def body_pose(tree: KinematicTree, q: Any, body: str) -> Pose:
     return forward_kinematics(tree, q)[tree.link_of(body)]
 
 
-def point_world(tree: KinematicTree, q: Any, body: str, r_body: Any) -> ca.SX:
+def point_world(tree: KinematicTree, q: Any, body: str, r_body: Any) -> Any:
     """World position of a point fixed in ``body``, given in that body's frame."""
     pose = body_pose(tree, q, body)
     return pose.p + pose.R @ ca.DM(np.asarray(r_body, dtype=float))

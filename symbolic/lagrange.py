@@ -76,6 +76,6 @@ def christoffel_coriolis(D: ca.SX, q: Any, dq: Any) -> ca.SX:
         for j in range(n):
             c = 0
             for k in range(n):
-                c = c + 0.5 * (dD[j][i, k] + dD[k][i, j] - dD[i][j, k]) * dq[k]
+                c = c + 0.5 * (dD[j][i, k] + dD[k][i, j] - dD[k][j, i]) * dq[k]
             C[i, j] = c
     return C

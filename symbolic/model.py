@@ -30,7 +30,7 @@ from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.recursive import crba, rnea
 from aerobat.symbolic.thrusters import Allocation, allocation, thrust_map, wrench_matrix
 
-import aerobat
+from aerobat import __version__
 from aerobat.config import Config, config_from_dict
 from aerobat.errors import ArtefactError
 from aerobat.io import atomic_folder, write_json
@@ -210,8 +210,8 @@ def model_json(model: Model) -> dict[str, Any]:
     weight, available = model.hover_thrust()
     return {
         "schema_version": SCHEMA_VERSION,
-        "toolbox_version": aerobat.__version__,
-        "casadi_version": ca.__version__,
+        "toolbox_version": __version__,
+        "casadi_version": ca.__version__,  # type: ignore[attr-defined]
         "config_hash": cfg.digest(),
         "coordinates": co.table(),
         "index_sets": {"guard": co.GUARD, "body": co.BODY, "wings": co.WINGS, "free": co.FREE},

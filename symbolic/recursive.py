@@ -150,7 +150,8 @@ def crba(tree: KinematicTree, q: Any) -> ca.SX:
         Dj[i, i] = _dot(sw, nF) + _dot(sv, fF)
         k = i
         while tree.joints[k].parent >= 0:
-            nF, fF = _to_parent(*X[k], nF, fF)
+            R, p = X[k]
+            nF, fF = _to_parent(R, p, nF, fF)
             k = tree.joints[k].parent
             swk, svk = _motion_subspace(tree.joints[k])
             Dj[k, i] = _dot(swk, nF) + _dot(svk, fF)

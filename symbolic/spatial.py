@@ -17,7 +17,7 @@ import numpy as np
 Sym = Any  # casadi.SX, casadi.DM or float
 
 
-def rot_axis(axis: int, angle: Sym) -> ca.SX:
+def rot_axis(axis: int, angle: Sym) -> Any:
     """Rotation matrix about coordinate axis ``axis`` (0 = x, 1 = y, 2 = z) by ``angle``."""
     c, s = ca.cos(angle), ca.sin(angle)
     if axis == 0:
@@ -29,7 +29,7 @@ def rot_axis(axis: int, angle: Sym) -> ca.SX:
     raise ValueError(f"axis = {axis}: must be 0, 1 or 2")
 
 
-def rot_zyx(rpy: Sym) -> ca.SX:
+def rot_zyx(rpy: Sym) -> Any:
     """``Rz(yaw) Ry(pitch) Rx(roll)`` for ``rpy = (roll, pitch, yaw)``."""
     return rot_axis(2, rpy[2]) @ rot_axis(1, rpy[1]) @ rot_axis(0, rpy[0])
 
@@ -39,7 +39,7 @@ def rot_zyx_np(rpy: Any) -> np.ndarray:
     return np.array(ca.DM(rot_zyx(ca.DM(np.asarray(rpy, dtype=float)))), dtype=float)
 
 
-def euler_rate_to_body_omega(rpy: Sym) -> ca.SX:
+def euler_rate_to_body_omega(rpy: Sym) -> Any:
     """E(eta) with omega_body = E(eta) d(eta)/dt for ZYX Euler angles (roll, pitch, yaw).
 
     omega_body = e_x droll + Rx(roll)^T e_y dpitch + (Ry(pitch) Rx(roll))^T e_z dyaw.
@@ -54,7 +54,7 @@ def euler_rate_to_body_omega(rpy: Sym) -> ca.SX:
     )
 
 
-def skew(v: Sym) -> ca.SX:
+def skew(v: Sym) -> Any:
     """[v]x, the cross-product matrix."""
     return ca.vertcat(
         ca.horzcat(0, -v[2], v[1]),
@@ -63,12 +63,12 @@ def skew(v: Sym) -> ca.SX:
     )
 
 
-def vee(m: Sym) -> ca.SX:
+def vee(m: Sym) -> Any:
     """Inverse of :func:`skew` on the skew part of a 3x3 matrix."""
     return 0.5 * ca.vertcat(m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])
 
 
-def cross(a: Sym, b: Sym) -> ca.SX:
+def cross(a: Sym, b: Sym) -> Any:
     """a x b (written out so that constant zeros fold away)."""
     return ca.vertcat(
         a[1] * b[2] - a[2] * b[1],

@@ -1,0 +1,78 @@
+"""The guard's rows of the Lagrangian equations equal Newton–Euler (paper Eq. 3).
+
+For every body b (guard, Aerobat's body, four wing segments): force m_b (a_b + g e_z)
+(world) and moment J_b dw_b + w_b x J_b w_b about its centre of mass (body frame), with
+a_b, w_b, dw_b from the forward kinematics at (q, dq, ddq). A virtual displacement of
+the guard coordinates moves everything rigidly with the guard, so (d'Alembert):
+
+  tau[guard position] = sum_b F_b                                    (world frame)
+  tau[guard angles]   = E(eta_G)^T R_world_guard^T sum_b [(p_b - p_G) x F_b + R_world_b M_b]
+
+with E the Euler-rate map, w_guard = E(eta_G) d(eta_G)/dt — the paper's Eq. 3 for the
+guard plus the wrench the rest of the system exerts on it. tau = D ddq + H from the model.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.kinematics import build_tree, forward_kinematics
+from aerobat.symbolic.spatial import euler_rate_to_body_omega, vee
+from conftest import random_state
+
+
+def _newton_euler_guard_rows(model) -> ca.Function:
+    cfg = model.config
+    tree = build_tree(cfg)
+    q, dq, ddq = (ca.SX.sym(n, 14) for n in ("q", "dq", "ddq"))
+
+    def ddt(expr):
+        return ca.jtimes(expr, q, dq) + ca.jtimes(expr, dq, ddq)
+
+    poses = forward_kinematics(tree, q)
+    guard = poses[tree.link_of("guard")]
+    F_sum = ca.SX.zeros(3)
+    M_sum = ca.SX.zeros(3)  # about the guard origin, world frame
+    for name, body in tree.bodies.items():
+        pose = poses[tree.link_of(name)]
+        p = pose.p + pose.R @ ca.DM(body.com)
+        v = ca.jtimes(p, q, dq)
+        a = ddt(v)
+        w = vee(pose.R.T @ ca.jtimes(pose.R, q, dq))
+        dw = ddt(w)
+        F = body.mass * (a + ca.DM([0, 0, cfg.environment.gravity]))
+        J = ca.DM(body.inertia)
+        M = J @ dw + ca.cross(w, J @ w)
+        F_sum += F
+        M_sum += ca.cross(p - guard.p, F) + pose.R @ M
+    eta = q[[co.INDEX["guard_roll"], co.INDEX["guard_pitch"], co.INDEX["guard_yaw"]]]
+    E = euler_rate_to_body_omega(eta)
+    tau_angles = E.T @ (guard.R.T @ M_sum)
+    return ca.Function("ne", [q, dq, ddq], [F_sum, tau_angles])
+
+
+def test_guard_rows_equal_newton_euler(paper_model) -> None:
+    ne = _newton_euler_guard_rows(paper_model)
+    rng = np.random.default_rng(9)
+    pos = [co.INDEX[n] for n in ("guard_x", "guard_y", "guard_z")]
+    ang = [co.INDEX[n] for n in ("guard_roll", "guard_pitch", "guard_yaw")]
+    for _ in range(10):
+        q, dq = random_state(rng)
+        ddq = rng.normal(0, 3.0, 14)
+        tau = np.array(paper_model.mass_matrix(q)) @ ddq + np.array(paper_model.bias_forces(q, dq)).ravel()
+        F, tau_eta = (np.array(x).ravel() for x in ne(q, dq, ddq))
+        assert np.allclose(tau[pos], F, rtol=1e-11, atol=1e-13)
+        assert np.allclose(tau[ang], tau_eta, rtol=1e-11, atol=1e-13)
+
+
+def test_euler_rate_map_matches_rotation_derivative() -> None:
+    """E(eta) from its closed form equals vee(R^T dR/dt) for R = Rz Ry Rx."""
+    from aerobat.symbolic.spatial import rot_zyx
+
+    eta, deta = ca.SX.sym("eta", 3), ca.SX.sym("deta", 3)
+    R = rot_zyx(eta)
+    f = ca.Function("f", [eta, deta], [vee(R.T @ ca.jtimes(R, eta, deta)) - euler_rate_to_body_omega(eta) @ deta])
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        assert np.abs(np.array(f(rng.normal(size=3), rng.normal(size=3)))).max() < 1e-14
