@@ -29,13 +29,13 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+
+from aerobat.config import Config, load_config
 from aerobat.symbolic.bands import band_potential
 from aerobat.symbolic.kinematics import KinematicTree, build_tree
 from aerobat.symbolic.lagrange import euler_lagrange
 from aerobat.symbolic.model import derive
 from aerobat.symbolic.recursive import crba, rnea
-
-from aerobat.config import Config, load_config
 
 PRESET, NQ = "paper", 14
 GCC = ["gcc", "-O2", "-fPIC", "-shared"]
@@ -278,3 +278,216 @@ def sympy_c(name: str, args: list[list[Any]], exprs: list[Any]) -> tuple[str, in
     lines += [f"  const double {s} = {sp.ccode(e, standard='c99')};" for s, e in repl]
     lines += [f"  res[0][{i}] = {sp.ccode(e, standard='c99')};" for i, e in enumerate(reduced)]
     return "\n".join([*lines, "  return 0;", "}", ""]), ops
+
+
+# --- the routes -----------------------------------------------------------------------------------------------
+
+
+def aerobat_dh(cfg: Config) -> tuple[ca.Function, ca.Function]:
+    """D by CRBA and H by RNEA + band gradient, exactly as ``derive()`` builds them."""
+    tree = build_tree(cfg)
+    q, dq = ca.SX.sym("q", NQ), ca.SX.sym("dq", NQ)
+    D = crba(tree, q)
+    H = rnea(tree, q, dq, ca.SX.zeros(NQ), cfg.environment.gravity) + ca.gradient(band_potential(cfg, tree, q), q)
+    return ca.Function("mass_matrix", [q], [ca.cse(D)]), ca.Function("bias_forces", [q, dq], [ca.cse(H)])
+
+
+def lagrange_dh(cfg: Config) -> tuple[ca.Function, ca.Function]:
+    """D = Hessian of T in dq, H = dD/dt dq - dT/dq + dV/dq (the definition)."""
+    tree = build_tree(cfg)
+    q, dq = ca.SX.sym("q", NQ), ca.SX.sym("dq", NQ)
+    D, H = euler_lagrange(cfg, tree, q, dq)
+    return ca.Function("mass_matrix", [q], [ca.cse(D)]), ca.Function("bias_forces", [q, dq], [ca.cse(H)])
+
+
+def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    """(median seconds over ``repeats`` calls, result of the last call)."""
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def sympy_route(cfg: Config, work: Path, loop: Callable[..., None], states: list[Any], ref: Reference,
+                repeats: int) -> Route:  # fmt: skip
+    route = Route("SymPy KanesMethod (ops after cse)")
+    log("  SymPy: building the tree and KanesMethod (about a minute or more) ...")
+    D, H, qs, us, route.derive_s = sympy_kane(cfg, build_tree(cfg))
+    log(f"  SymPy: KanesMethod done in {route.derive_s:.1f} s; cse + C code ...")
+    t0 = time.perf_counter()
+    src_D, route.d_instr = sympy_c("sympy_D", [qs], [D[r, c] for c in range(NQ) for r in range(NQ)])
+    src_H, route.h_instr = sympy_c("sympy_H", [qs, us], list(H))
+    cse_s = time.perf_counter() - t0
+    route.notes.append(f"sympy.cse + count_ops + ccode {cse_s:.1f} s (not in derive s)")
+    log(f"  SymPy: cse + ccode {cse_s:.1f} s; D {route.d_instr} / H {route.h_instr} ops; gcc -O2 ...")
+    (work / "sympy_dh.c").write_text("#include <math.h>\n\n" + src_D + "\n" + src_H)
+    route.gcc_s, lib = compile_c(work / "sympy_dh.c")
+    if lib is None:
+        route.notes.append(f"gcc {route.gcc_s}: no compiled timing, no numeric check")
+        return route
+    dense = np.indices((NQ, NQ)).reshape(2, -1, order="F")
+    cD = CFunc(lib, "sympy_D", [NQ], dense[0], dense[1], (NQ, NQ), 1, 1, 0, 0)
+    cH = CFunc(lib, "sympy_H", [NQ, NQ], np.arange(NQ), np.zeros(NQ, int), (NQ, 1), 2, 1, 0, 0)
+    ref.check(route, lambda q: cD(q), lambda q, dq: cH(q, dq), states)
+    q, dq = states[0]
+    route.d_us, route.h_us = cD.us_per_call(loop, [q], repeats), cH.us_per_call(loop, [q, dq], repeats)
+    return route
+
+
+def pinocchio_route(cfg: Config, states: list[Any], ref: Reference, repeats: int) -> Route:
+    import pinocchio
+
+    from aerobat.symbolic.crosscheck import pinocchio_tree
+
+    route = Route("Pinocchio crba/rnea (numeric, per Python call)")
+    pt = pinocchio_tree(cfg)
+    ref.check(route, pt.mass_matrix, pt.bias_forces, states)
+    q, dq = states[0]
+    q16, v16, a16 = pt.S @ q, pt.S @ dq, np.zeros(pt.model.nv)
+
+    def per_call(f: Callable[[], Any]) -> float:
+        n = 20000
+        return 1e6 * timed(lambda: [f() for _ in range(n)], repeats)[0] / n
+
+    route.d_us = per_call(lambda: pinocchio.crba(pt.model, pt.data, q16))
+    route.h_us = per_call(lambda: pinocchio.rnea(pt.model, pt.data, q16, v16, a16))
+    route.notes.append("16-joint crba / rnea only (no S maps, no band forces), Python-call overhead included")
+    return route
+
+
+# --- report ---------------------------------------------------------------------------------------------------
+
+
+def fmt(x: Any, spec: str) -> str:
+    return "—" if x is None else x if isinstance(x, str) else format(x, spec)
+
+
+def table(routes: list[Route]) -> str:
+    head = ["route", "derive s", "D instr", "H instr", "gcc -O2 s", "D µs", "H µs"]
+    specs = [".3g", ",d", ",d", ".2f", ".3g", ".3g"]
+    rows = [[r.name, *map(fmt, (r.derive_s, r.d_instr, r.h_instr, r.gcc_s, r.d_us, r.h_us), specs)] for r in routes]
+    w = [max(len(x) for x in col) for col in zip(head, *rows, strict=True)]
+
+    def line(cells: list[str]) -> str:
+        return "| " + " | ".join(c.ljust(w[k]) if k == 0 else c.rjust(w[k]) for k, c in enumerate(cells)) + " |"
+
+    return "\n".join([line(head), "|" + "|".join("-" * (n + 2) for n in w) + "|", *map(line, rows)])
+
+
+def total(r: Route | None, x: str, y: str) -> Any:
+    """r.x + r.y, or None when the route or either number is missing."""
+    if r is None or not isinstance(getattr(r, x), int | float) or not isinstance(getattr(r, y), int | float):
+        return None
+    return getattr(r, x) + getattr(r, y)
+
+
+def ratio(a: Any, b: Any) -> str:
+    ok = isinstance(a, int | float) and isinstance(b, int | float) and b
+    return f"{a / b:,.1f}×" if ok else "n/a"
+
+
+def report(routes: dict[str, Route], ref: Reference) -> tuple[list[str], list[str]]:
+    """(ratio lines against the baselines of this run, PASS/FAIL target lines)."""
+    a, full = routes["aerobat"], routes["derive"]
+    lg, sy, pn = routes.get("lagrange"), routes.get("sympy"), routes.get("pinocchio")
+    get = lambda r, x: None if r is None else getattr(r, x)  # noqa: E731
+    a_instr, a_us = total(a, "d_instr", "h_instr"), total(a, "d_us", "h_us")
+    pin_d, pin_h = PIN_TRACED
+    ratios = [
+        f"derive time:  SymPy / aerobat = {ratio(get(sy, 'derive_s'), a.derive_s)}, "
+        f"Lagrangian / aerobat = {ratio(get(lg, 'derive_s'), a.derive_s)}",
+        f"instructions: aerobat / Pinocchio-traced (DESIGN ref., not measured): D {ratio(a.d_instr, pin_d)}, "
+        f"H {ratio(a.h_instr, pin_h)}, D+H {ratio(a_instr, pin_d + pin_h)}",
+        f"instructions: Lagrangian / aerobat: D {ratio(get(lg, 'd_instr'), a.d_instr)}, "
+        f"H {ratio(get(lg, 'h_instr'), a.h_instr)}, D+H {ratio(total(lg, 'd_instr', 'h_instr'), a_instr)}",
+        f"instructions: SymPy ops / aerobat: D {ratio(get(sy, 'd_instr'), a.d_instr)}, "
+        f"H {ratio(get(sy, 'h_instr'), a.h_instr)}, D+H {ratio(total(sy, 'd_instr', 'h_instr'), a_instr)}",
+        f"gcc -O2:      Lagrangian / aerobat = {ratio(get(lg, 'gcc_s'), a.gcc_s)}, "
+        f"SymPy / aerobat = {ratio(get(sy, 'gcc_s'), a.gcc_s)}",
+        f"D+H per call: Lagrangian / aerobat = {ratio(total(lg, 'd_us', 'h_us'), a_us)}, "
+        f"SymPy / aerobat = {ratio(total(sy, 'd_us', 'h_us'), a_us)}, "
+        f"Pinocchio (Python call) / aerobat = {ratio(total(pn, 'd_us', 'h_us'), a_us)}",
+    ]
+    verdict = lambda ok: "SKIP" if ok is None else "PASS" if ok else "FAIL"  # noqa: E731
+    speedup = sy.derive_s / a.derive_s if sy and sy.derive_s and a.derive_s else None
+    gcc_ok = isinstance(a.gcc_s, float) and a.gcc_s <= 10
+    targets = [
+        f"{verdict(a.derive_s <= 0.5)}  aerobat D+H derivation <= 0.5 s: {a.derive_s:.3f} s "
+        f"(for information: the full derive() of {full.notes[0]} takes {full.derive_s:.3f} s)",
+        f"{verdict(None if speedup is None else speedup >= 100)}  aerobat derivation >= 100x faster than SymPy: "
+        + ("SymPy skipped" if speedup is None else f"{speedup:,.0f}x"),
+        f"{verdict(a_instr <= 7000)}  aerobat D + H <= 7,000 instructions: {a_instr:,}",
+        f"{verdict(gcc_ok)}  aerobat D+H C compiles in <= 10 s at -O2: {fmt(a.gcc_s, '.2f')} s",
+        f"{verdict(a_us is not None and a_us <= 2)}  aerobat compiled D + H <= 2 µs per call: {fmt(a_us, '.3f')} µs",
+        f"{verdict(not ref.failures)}  every route agrees with the shipped model to {CHECK_RTOL:g} relative",
+    ]
+    return ratios, targets
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--skip-sympy", action="store_true", help="skip SymPy KanesMethod (the slow baseline)")
+    ap.add_argument("--skip-hessian", action="store_true", help="skip the CasADi Lagrangian (its gcc takes ~1 min)")
+    ap.add_argument("--repeats", type=int, default=3, help="repeats for the medians (default 3)")
+    ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
+    ap.add_argument("--workdir", type=Path, help="keep the generated C and .so here (default: a temporary dir)")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="aerobat-bench-") as tmp:
+        work = args.workdir or Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        return run(args, work)
+
+
+def run(args: argparse.Namespace, work: Path) -> int:
+    cfg = load_config(PRESET)
+    (work / "loop.c").write_text(LOOP_C)
+    _, loop_lib = compile_c(work / "loop.c")
+    assert loop_lib is not None, "cannot compile the timing loop with gcc"
+    loop = loop_lib.bench_loop
+    states = random_states(2)
+    log(f"preset {PRESET!r}, {NQ} coordinates, casadi {ca.__version__}, work dir {work}")
+
+    log("[1] aerobat: derive() and the recursive D+H ...")
+    full = Route("aerobat derive() (full model)")
+    full.derive_s, model = timed(lambda: derive(cfg), args.repeats)
+    full.notes.append(f"{len(model.functions)} functions")
+    ref = Reference(model.functions["mass_matrix"], model.functions["bias_forces"])
+    full.d_instr, full.h_instr = ref.fD.n_instructions(), ref.fH.n_instructions()
+    a = Route("aerobat recursive CRBA+RNEA (D+H)")
+    a.derive_s, (fD, fH) = timed(lambda: aerobat_dh(cfg), args.repeats)
+    casadi_route(a, fD, fH, work, "aerobat_dh", loop, states, ref, args.repeats)
+    routes = {"aerobat": a, "derive": full}
+
+    if not args.skip_hessian:
+        log("[2] CasADi Lagrangian (D = Hessian of T) ...")
+        lg = Route("CasADi Lagrangian (Hessian of T)")
+        lg.derive_s, (gD, gH) = timed(lambda: lagrange_dh(cfg), args.repeats)
+        casadi_route(lg, gD, gH, work, "lagrange_dh", loop, states, ref, args.repeats)
+        routes["lagrange"] = lg
+    if not args.skip_sympy:
+        log("[3] SymPy KanesMethod on the same tree ...")
+        routes["sympy"] = sympy_route(cfg, work, loop, states, ref, args.repeats)
+    log("[4] Pinocchio numeric crba/rnea ...")
+    routes["pinocchio"] = pinocchio_route(cfg, states, ref, args.repeats)
+    anchor = Route("Pinocchio CasADi-traced (DESIGN ref., not measured)", d_instr=PIN_TRACED[0], h_instr=PIN_TRACED[1])
+
+    ratios, targets = report(routes, ref)
+    log("\n" + table([*routes.values(), anchor]))
+    log(f"derive s: median of {args.repeats} (SymPy: one run). instr: CasADi n_instructions() (SymPy: count_ops")
+    log(f"after cse). µs: compiled C per call in a C loop, median of {args.repeats} (Pinocchio: per Python call).")
+    log("\nratios\n  " + "\n  ".join(ratios) + "\n\ntargets\n  " + "\n  ".join(targets))
+    for name, r in routes.items():
+        for note in r.notes:
+            log(f"  note [{name}]: {note}")
+    if args.json:
+        out = {"preset": PRESET, "casadi": ca.__version__, "routes": {k: asdict(r) for k, r in routes.items()},
+               "pinocchio_traced_reference": asdict(anchor), "ratios": ratios, "targets": targets,
+               "check_failures": ref.failures}  # fmt: skip
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    return 1 if ref.failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -17,9 +17,9 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
 
 from aerobat.config import Config
+from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
 
 EPS_LENGTH = 1e-9  # m, regularisation of |d| (see module docstring)
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from aerobat.symbolic.kinematics import KinematicTree, build_tree
 
 from aerobat.config import Config
+from aerobat.symbolic.kinematics import KinematicTree, build_tree
 
 
 def _pin() -> Any:

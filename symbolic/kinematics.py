@@ -38,11 +38,11 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+
+from aerobat.config import Config
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.bodies import RigidBody, bodies_from_config
 from aerobat.symbolic.spatial import rot_axis, rot_zyx_np
-
-from aerobat.config import Config
 
 
 class JointKind(Enum):

@@ -19,11 +19,11 @@ from __future__ import annotations
 from typing import Any
 
 import casadi as ca
+
+from aerobat.config import Config
 from aerobat.symbolic.bands import band_potential
 from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
 from aerobat.symbolic.spatial import vee
-
-from aerobat.config import Config
 
 
 def kinetic_energy(tree: KinematicTree, q: Any, dq: Any) -> ca.SX:

@@ -21,6 +21,11 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+
+from aerobat import __version__
+from aerobat.config import Config, config_from_dict
+from aerobat.errors import ArtefactError
+from aerobat.io import atomic_folder, write_json
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.bands import band_potential, band_rayleigh
 from aerobat.symbolic.gait import Gait, fit_gait
@@ -29,11 +34,6 @@ from aerobat.symbolic.lagrange import christoffel_coriolis, kinetic_energy, pote
 from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.recursive import crba, rnea
 from aerobat.symbolic.thrusters import Allocation, allocation, thrust_map, wrench_matrix
-
-from aerobat import __version__
-from aerobat.config import Config, config_from_dict
-from aerobat.errors import ArtefactError
-from aerobat.io import atomic_folder, write_json
 
 MODEL_JSON = "model.json"
 SCHEMA_VERSION = 1

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
+
 from aerobat.symbolic.kinematics import Joint, KinematicTree, joint_transform
 from aerobat.symbolic.spatial import cross
 

@@ -15,10 +15,10 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
-from aerobat.symbolic.spatial import vee
 
 from aerobat.config import Config
+from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
+from aerobat.symbolic.spatial import vee
 
 WRENCH_LABELS: tuple[str, ...] = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")  # guard frame
 

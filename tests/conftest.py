@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from aerobat.symbolic.model import Model, derive
 
 from aerobat.config import Config, load_config
+from aerobat.symbolic.model import Model, derive
 
 
 @pytest.fixture(scope="session")

@@ -8,11 +8,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
-from aerobat.symbolic import coordinates as co
-from aerobat.symbolic.model import load_model, save_model
 
 import aerobat
 from aerobat.errors import ArtefactError
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.model import load_model, save_model
 
 CONTRACT = {
     "mass_matrix": (["q"], ["D"]),

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from aerobat.symbolic.crosscheck import pinocchio_tree
 from conftest import random_state
 

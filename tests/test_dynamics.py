@@ -11,12 +11,13 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.kinematics import build_tree
 from aerobat.symbolic.lagrange import euler_lagrange
 from conftest import random_state
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 
@@ -130,3 +131,35 @@ def test_band_forces_act_on_the_body_rows_only(paper_model) -> None:
     band = np.array(grad(q)).ravel()
     assert np.all(band[co.GUARD] == 0.0) and np.all(band[co.WINGS] == 0.0)
     assert np.abs(band[co.BODY]).max() > 1e-3
+
+
+def test_band_damping_dissipates_power_minus_2R(tmp_path) -> None:
+    """With band damping c > 0, the damping force's power is dq . Q = -2 R (R is a
+    quadratic form in dq, Euler's theorem) and the undamped presets have Q = 0."""
+    from aerobat.config import load_config
+    from aerobat.symbolic.bands import band_rayleigh
+    from aerobat.symbolic.model import derive
+
+    f = tmp_path / "damped.toml"
+    f.write_text(
+        "".join(
+            f"[[bands]]\nguard_anchor = [{sx * 0.06}, {sy * 0.06}, 0.06]\nbody_anchor = [0.0, {sy * 0.01}, {-sx * 0.01}]\n"
+            "stiffness = 2.5\nrest_length = 0.0309\ndamping = 0.05\n"
+            for sx in (1, -1)
+            for sy in (1, -1)
+        )
+    )
+    cfg = load_config("paper", f)
+    model = derive(cfg)
+    tree = build_tree(cfg)
+    q, dq = ca.SX.sym("q", 14), ca.SX.sym("dq", 14)
+    R = ca.Function("R", [q, dq], [band_rayleigh(cfg, tree, q, dq)])
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        qn, dqn = random_state(rng)
+        Qd = np.array(model["damping_forces"](qn, dqn)).ravel()
+        r = float(R(qn, dqn))
+        assert r > 0
+        assert float(dqn @ Qd) == pytest.approx(-2 * r, rel=1e-12)
+    qn, dqn = random_state(rng)
+    assert not np.any(np.array(derive(load_config("paper"))["damping_forces"](qn, dqn)))

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from aerobat.symbolic import coordinates as co
 from scipy.integrate import solve_ivp
+
+from aerobat.symbolic import coordinates as co
 
 
 def _integrate(model, q0, dq0, tau, t_end=2.0):

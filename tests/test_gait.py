@@ -5,6 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+
 from aerobat.symbolic.gait import DATA_FREQUENCY, fit_gait, load_gait_samples, samples_as_coordinates
 
 

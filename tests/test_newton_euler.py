@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.kinematics import build_tree, forward_kinematics
 from aerobat.symbolic.spatial import euler_rate_to_body_omega, vee

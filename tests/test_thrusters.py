@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.spatial import rot_zyx_np
 from aerobat.symbolic.thrusters import allocation, wrench_matrix
