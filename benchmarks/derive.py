@@ -415,7 +415,7 @@ def report(routes: dict[str, Route], ref: Reference) -> tuple[list[str], list[st
     gcc_ok = isinstance(a.gcc_s, float) and a.gcc_s <= 10
     targets = [
         f"{verdict(a.derive_s <= 0.5)}  aerobat D+H derivation <= 0.5 s: {a.derive_s:.3f} s "
-        f"(for information: the full derive() of {full.notes[0]} takes {full.derive_s:.3f} s)",
+        f"(for information: the full derive() of all functions takes {full.derive_s:.3f} s)",
         f"{verdict(None if speedup is None else speedup >= 100)}  aerobat derivation >= 100x faster than SymPy: "
         + ("SymPy skipped" if speedup is None else f"{speedup:,.0f}x"),
         f"{verdict(a_instr <= 7000)}  aerobat D + H <= 7,000 instructions: {a_instr:,}",
@@ -452,7 +452,7 @@ def run(args: argparse.Namespace, work: Path) -> int:
     log("[1] aerobat: derive() and the recursive D+H ...")
     full = Route("aerobat derive() (full model)")
     full.derive_s, model = timed(lambda: derive(cfg), args.repeats)
-    full.notes.append(f"{len(model.functions)} functions")
+    full.notes.append(f"{len(model.functions)} functions (the whole model, not only D and H)")
     ref = Reference(model.functions["mass_matrix"], model.functions["bias_forces"])
     full.d_instr, full.h_instr = ref.fD.n_instructions(), ref.fH.n_instructions()
     a = Route("aerobat recursive CRBA+RNEA (D+H)")

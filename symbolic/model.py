@@ -33,6 +33,7 @@ from aerobat.symbolic.kinematics import KinematicTree, build_tree, forward_kinem
 from aerobat.symbolic.lagrange import christoffel_coriolis, kinetic_energy, potential_energy
 from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.recursive import crba, rnea
+from aerobat.symbolic.spatial import vee
 from aerobat.symbolic.thrusters import Allocation, allocation, thrust_map, wrench_matrix
 
 MODEL_JSON = "model.json"
@@ -60,6 +61,7 @@ CATALOGUE: dict[str, str] = {
     "gait": "prescribed wing trajectory a(t), da(t), dda(t) (2 each) [rad, rad/s, rad/s^2]",
     "body_poses": "world poses (R_world_<body>, p_world_<body>) of the six rigid bodies",
     "points": "world positions of the named points (band anchors, thrusters, wing points) [m]",
+    "body_velocities": "angular velocity (body frame) and origin velocity (world) of the six bodies",
 }
 
 
@@ -167,6 +169,13 @@ def derive(cfg: Config) -> Model:
     for body in tree.bodies:
         pose = poses[tree.link_of(body)]
         pose_out += [(f"R_world_{body}", pose.R), (f"p_world_{body}", pose.p)]
+    vel_out: list[tuple[str, Any]] = []
+    for body in tree.bodies:
+        pose = poses[tree.link_of(body)]
+        vel_out += [
+            (f"omega_{body}", vee(pose.R.T @ ca.jtimes(pose.R, q, dq))),
+            (f"v_world_{body}", ca.jtimes(pose.p, q, dq)),
+        ]
     point_out = []
     for pname, (body, r) in named_points(cfg).items():
         pose = poses[tree.link_of(body)]
@@ -197,6 +206,7 @@ def derive(cfg: Config) -> Model:
         "gait": _fn("gait", [("t", t)], [("a", a), ("da", da), ("dda", dda_t)]),
         "body_poses": _fn("body_poses", [("q", q)], pose_out),
         "points": _fn("points", [("q", q)], point_out),
+        "body_velocities": _fn("body_velocities", [("q", q), ("dq", dq)], vel_out),
     }
     return Model(cfg, gait, allocation(cfg), f, time.perf_counter() - t0)
 

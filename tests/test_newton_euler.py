@@ -77,3 +77,19 @@ def test_euler_rate_map_matches_rotation_derivative() -> None:
     rng = np.random.default_rng(0)
     for _ in range(5):
         assert np.abs(np.array(f(rng.normal(size=3), rng.normal(size=3)))).max() < 1e-14
+
+
+def test_saved_kinematics_agree_with_the_kinetic_energy(paper_model) -> None:
+    """T recomputed from the saved body velocities and poses equals kinetic_energy."""
+    tree = build_tree(paper_model.config)
+    rng = np.random.default_rng(8)
+    q, dq = random_state(rng)
+    vel = paper_model["body_velocities"](q=q, dq=dq)
+    poses = paper_model["body_poses"](q=q)
+    T = 0.0
+    for name, b in tree.bodies.items():
+        w = np.array(vel[f"omega_{name}"]).ravel()
+        R = np.array(poses[f"R_world_{name}"])
+        v_com = np.array(vel[f"v_world_{name}"]).ravel() + R @ np.cross(w, b.com)
+        T += 0.5 * b.mass * v_com @ v_com + 0.5 * w @ b.inertia @ w
+    assert abs(T - float(paper_model["kinetic_energy"](q, dq))) <= 1e-13 * T
