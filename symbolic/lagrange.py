@@ -16,24 +16,30 @@ dD/dt - 2C is skew-symmetric.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import casadi as ca
 
 from aerobat.config import Config
 from aerobat.symbolic.bands import band_potential
-from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
+from aerobat.symbolic.bodies import RigidBody
+from aerobat.symbolic.kinematics import KinematicTree, Pose, forward_kinematics
 from aerobat.symbolic.spatial import vee
+
+
+def _bodies(tree: KinematicTree, q: Any) -> Iterator[tuple[RigidBody, Pose, Any]]:
+    """(body, world pose of its frame, world position of its centre of mass)."""
+    for pose, j in zip(forward_kinematics(tree, q), tree.joints, strict=True):
+        if j.body is not None:
+            b = tree.bodies[j.body]
+            yield b, pose, pose.p + pose.R @ ca.DM(b.com)
 
 
 def kinetic_energy(tree: KinematicTree, q: Any, dq: Any) -> ca.SX:
     """T(q, dq). [J]"""
     T: Any = 0
-    for pose, j in zip(forward_kinematics(tree, q), tree.joints, strict=True):
-        if j.body is None:
-            continue
-        b = tree.bodies[j.body]
-        p_com = pose.p + pose.R @ ca.DM(b.com)
+    for b, pose, p_com in _bodies(tree, q):
         v = ca.jtimes(p_com, q, dq)
         w = vee(pose.R.T @ ca.jtimes(pose.R, q, dq))
         T = T + 0.5 * b.mass * ca.dot(v, v) + 0.5 * ca.dot(w, ca.DM(b.inertia) @ w)
@@ -43,12 +49,8 @@ def kinetic_energy(tree: KinematicTree, q: Any, dq: Any) -> ca.SX:
 def gravity_potential(cfg: Config, tree: KinematicTree, q: Any) -> ca.SX:
     """sum_bodies m g z_com (world z up). [J]"""
     V: Any = 0
-    for pose, j in zip(forward_kinematics(tree, q), tree.joints, strict=True):
-        if j.body is None:
-            continue
-        b = tree.bodies[j.body]
-        z = pose.p[2] + (pose.R @ ca.DM(b.com))[2]
-        V = V + b.mass * cfg.environment.gravity * z
+    for b, _, p_com in _bodies(tree, q):
+        V = V + b.mass * cfg.environment.gravity * p_com[2]
     return V
 
 
