@@ -38,6 +38,7 @@ from aerobat.symbolic.model import derive
 from aerobat.symbolic.recursive import crba, rnea
 
 PRESET, NQ = "paper", 14
+CASADI: str = getattr(ca, "__version__", "?")
 GCC = ["gcc", "-O2", "-fPIC", "-shared"]
 COMPILE_TIMEOUT_S = 300.0
 CHECK_RTOL = 1e-9
@@ -86,7 +87,8 @@ class CFunc:
         self.res[0] = ctypes.cast(self.out, ctypes.POINTER(ctypes.c_double))
         self.iw = (ctypes.c_longlong * max(sz_iw, 1))()
         self.w = (ctypes.c_double * max(sz_w, 1))()
-        self.fn = ctypes.CFUNCTYPE(ctypes.c_int, *[ctypes.c_void_p] * 4, ctypes.c_int)(self.ptr.value)
+        self.fn = getattr(lib, name)
+        self.fn.argtypes, self.fn.restype = [ctypes.c_void_p] * 4 + [ctypes.c_int], ctypes.c_int
 
     @classmethod
     def casadi(cls, lib: ctypes.CDLL, f: ca.Function) -> CFunc:
@@ -102,7 +104,7 @@ class CFunc:
         self.set_inputs(*values)
         self.fn(self.arg, self.res, self.iw, self.w, 0)
         dense = np.zeros(self.shape)
-        dense[self.rows, self.cols] = np.frombuffer(self.out, dtype=float)
+        dense[self.rows, self.cols] = np.ctypeslib.as_array(self.out)
         return dense.squeeze()
 
     def us_per_call(self, loop: Callable[..., None], values: Sequence[np.ndarray], repeats: int) -> float:
@@ -111,7 +113,7 @@ class CFunc:
 
         def run(n: int) -> float:
             t0 = time.perf_counter()
-            loop(self.ptr, self.arg, self.res, self.iw, self.w, ctypes.c_long(n))
+            loop(self.ptr, self.arg, self.res, self.iw, self.w, n)
             return time.perf_counter() - t0
 
         n = 1000
@@ -150,7 +152,7 @@ def casadi_route(route: Route, fD: ca.Function, fH: ca.Function, work: Path, ste
         ref.check(route, fD, fH, states)
         return
     cD, cH = CFunc.casadi(lib, fD), CFunc.casadi(lib, fH)
-    ref.check(route, lambda q: cD(q), lambda q, dq: cH(q, dq), states)
+    ref.check(route, cD, cH, states)
     q, dq = states[0]
     route.d_us, route.h_us = cD.us_per_call(loop, [q], repeats), cH.us_per_call(loop, [q, dq], repeats)
 
@@ -283,20 +285,16 @@ def sympy_c(name: str, args: list[list[Any]], exprs: list[Any]) -> tuple[str, in
 # --- the routes -----------------------------------------------------------------------------------------------
 
 
-def aerobat_dh(cfg: Config) -> tuple[ca.Function, ca.Function]:
-    """D by CRBA and H by RNEA + band gradient, exactly as ``derive()`` builds them."""
+def casadi_dh(cfg: Config, recursive: bool) -> tuple[ca.Function, ca.Function]:
+    """``mass_matrix(q)`` and ``bias_forces(q, dq)``: recursive = CRBA and RNEA + band gradient, exactly as
+    ``derive()`` builds them; otherwise the Lagrangian definition (D = Hessian of T, H by jtimes)."""
     tree = build_tree(cfg)
     q, dq = ca.SX.sym("q", NQ), ca.SX.sym("dq", NQ)
-    D = crba(tree, q)
-    H = rnea(tree, q, dq, ca.SX.zeros(NQ), cfg.environment.gravity) + ca.gradient(band_potential(cfg, tree, q), q)
-    return ca.Function("mass_matrix", [q], [ca.cse(D)]), ca.Function("bias_forces", [q, dq], [ca.cse(H)])
-
-
-def lagrange_dh(cfg: Config) -> tuple[ca.Function, ca.Function]:
-    """D = Hessian of T in dq, H = dD/dt dq - dT/dq + dV/dq (the definition)."""
-    tree = build_tree(cfg)
-    q, dq = ca.SX.sym("q", NQ), ca.SX.sym("dq", NQ)
-    D, H = euler_lagrange(cfg, tree, q, dq)
+    if recursive:
+        D = crba(tree, q)
+        H = rnea(tree, q, dq, ca.SX.zeros(NQ), cfg.environment.gravity) + ca.gradient(band_potential(cfg, tree, q), q)
+    else:
+        D, H = euler_lagrange(cfg, tree, q, dq)
     return ca.Function("mass_matrix", [q], [ca.cse(D)]), ca.Function("bias_forces", [q, dq], [ca.cse(H)])
 
 
@@ -330,7 +328,7 @@ def sympy_route(cfg: Config, work: Path, loop: Callable[..., None], states: list
     dense = np.indices((NQ, NQ)).reshape(2, -1, order="F")
     cD = CFunc(lib, "sympy_D", [NQ], dense[0], dense[1], (NQ, NQ), 1, 1, 0, 0)
     cH = CFunc(lib, "sympy_H", [NQ, NQ], np.arange(NQ), np.zeros(NQ, int), (NQ, 1), 2, 1, 0, 0)
-    ref.check(route, lambda q: cD(q), lambda q, dq: cH(q, dq), states)
+    ref.check(route, cD, cH, states)
     q, dq = states[0]
     route.d_us, route.h_us = cD.us_per_call(loop, [q], repeats), cH.us_per_call(loop, [q, dq], repeats)
     return route
@@ -366,7 +364,7 @@ def fmt(x: Any, spec: str) -> str:
 
 def table(routes: list[Route]) -> str:
     head = ["route", "derive s", "D instr", "H instr", "gcc -O2 s", "D µs", "H µs"]
-    specs = [".3g", ",d", ",d", ".2f", ".3g", ".3g"]
+    specs = [".3g", ",d", ",d", ".2f", ".2f", ".2f"]
     rows = [[r.name, *map(fmt, (r.derive_s, r.d_instr, r.h_instr, r.gcc_s, r.d_us, r.h_us), specs)] for r in routes]
     w = [max(len(x) for x in col) for col in zip(head, *rows, strict=True)]
 
@@ -391,6 +389,7 @@ def ratio(a: Any, b: Any) -> str:
 def report(routes: dict[str, Route], ref: Reference) -> tuple[list[str], list[str]]:
     """(ratio lines against the baselines of this run, PASS/FAIL target lines)."""
     a, full = routes["aerobat"], routes["derive"]
+    assert a.derive_s is not None and full.derive_s is not None
     lg, sy, pn = routes.get("lagrange"), routes.get("sympy"), routes.get("pinocchio")
     get = lambda r, x: None if r is None else getattr(r, x)  # noqa: E731
     a_instr, a_us = total(a, "d_instr", "h_instr"), total(a, "d_us", "h_us")
@@ -429,7 +428,9 @@ def report(routes: dict[str, Route], ref: Reference) -> tuple[list[str], list[st
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-sympy", action="store_true", help="skip SymPy KanesMethod (the slow baseline)")
-    ap.add_argument("--skip-hessian", action="store_true", help="skip the CasADi Lagrangian (its gcc takes ~1 min)")
+    ap.add_argument(
+        "--skip-hessian", action="store_true", help="skip the CasADi Lagrangian (its gcc -O2 takes 30-60 s)"
+    )
     ap.add_argument("--repeats", type=int, default=3, help="repeats for the medians (default 3)")
     ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
     ap.add_argument("--workdir", type=Path, help="keep the generated C and .so here (default: a temporary dir)")
@@ -446,8 +447,9 @@ def run(args: argparse.Namespace, work: Path) -> int:
     _, loop_lib = compile_c(work / "loop.c")
     assert loop_lib is not None, "cannot compile the timing loop with gcc"
     loop = loop_lib.bench_loop
+    loop.argtypes, loop.restype = [ctypes.c_void_p] * 5 + [ctypes.c_long], None
     states = random_states(2)
-    log(f"preset {PRESET!r}, {NQ} coordinates, casadi {ca.__version__}, work dir {work}")
+    log(f"preset {PRESET!r}, {NQ} coordinates, casadi {CASADI}, work dir {work}")
 
     log("[1] aerobat: derive() and the recursive D+H ...")
     full = Route("aerobat derive() (full model)")
@@ -456,14 +458,14 @@ def run(args: argparse.Namespace, work: Path) -> int:
     ref = Reference(model.functions["mass_matrix"], model.functions["bias_forces"])
     full.d_instr, full.h_instr = ref.fD.n_instructions(), ref.fH.n_instructions()
     a = Route("aerobat recursive CRBA+RNEA (D+H)")
-    a.derive_s, (fD, fH) = timed(lambda: aerobat_dh(cfg), args.repeats)
+    a.derive_s, (fD, fH) = timed(lambda: casadi_dh(cfg, recursive=True), args.repeats)
     casadi_route(a, fD, fH, work, "aerobat_dh", loop, states, ref, args.repeats)
     routes = {"aerobat": a, "derive": full}
 
     if not args.skip_hessian:
         log("[2] CasADi Lagrangian (D = Hessian of T) ...")
         lg = Route("CasADi Lagrangian (Hessian of T)")
-        lg.derive_s, (gD, gH) = timed(lambda: lagrange_dh(cfg), args.repeats)
+        lg.derive_s, (gD, gH) = timed(lambda: casadi_dh(cfg, recursive=False), args.repeats)
         casadi_route(lg, gD, gH, work, "lagrange_dh", loop, states, ref, args.repeats)
         routes["lagrange"] = lg
     if not args.skip_sympy:
@@ -482,7 +484,7 @@ def run(args: argparse.Namespace, work: Path) -> int:
         for note in r.notes:
             log(f"  note [{name}]: {note}")
     if args.json:
-        out = {"preset": PRESET, "casadi": ca.__version__, "routes": {k: asdict(r) for k, r in routes.items()},
+        out = {"preset": PRESET, "casadi": CASADI, "routes": {k: asdict(r) for k, r in routes.items()},
                "pinocchio_traced_reference": asdict(anchor), "ratios": ratios, "targets": targets,
                "check_failures": ref.failures}  # fmt: skip
         args.json.write_text(json.dumps(out, indent=2) + "\n")

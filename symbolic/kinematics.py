@@ -107,6 +107,15 @@ class KinematicTree:
         return [k for k, j in enumerate(self.joints) if j.parent == i]
 
 
+def _snap(R: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """Round entries within ``tol`` of -1, 0 or 1 (e.g. cos(pi/2) = 6e-17), so that the
+    structural zeros of a quarter-turn mount fold away in the expression graph."""
+    out = R.copy()
+    for v in (-1.0, 0.0, 1.0):
+        out[np.abs(out - v) < tol] = v
+    return out
+
+
 def build_tree(cfg: Config) -> KinematicTree:
     """The tree of the module table for configuration ``cfg``."""
     I = co.INDEX
@@ -124,7 +133,7 @@ def build_tree(cfg: Config) -> KinematicTree:
         Joint("body_x", K.PX, 5, I["body_x"], p_place=np.asarray(cfg.body.mount_position, float)),
         Joint("body_y", K.PY, 6, I["body_y"]),
         Joint("body_z", K.PZ, 7, I["body_z"]),
-        Joint("body_yaw", K.RZ, 8, I["body_yaw"], R_place=rot_zyx_np(cfg.body.mount_rpy)),
+        Joint("body_yaw", K.RZ, 8, I["body_yaw"], R_place=_snap(rot_zyx_np(cfg.body.mount_rpy))),
         Joint("body_pitch", K.RY, 9, I["body_pitch"]),
         Joint("body_roll", K.RX, 10, I["body_roll"], body="body"),
         Joint("left_flap", K.RX, 11, I["flap"], p_place=shoulder, body="left_proximal"),
