@@ -39,6 +39,9 @@ FINITE = "finite"
 UNIT_OR_NONZERO = "non-zero"
 SPD_INERTIA = "inertia"
 HARMONICS = "harmonics"
+STRIPS = "strips"
+AERO_MODELS = ("unsteady", "quasi_steady", "none")
+AERO_MODEL = "aero model"
 
 
 def _f(doc: str, unit: str = "", check: str = FINITE, default: Any = dataclasses.MISSING) -> Any:
@@ -152,6 +155,34 @@ class GaitConfig:
 
 
 @dataclass(frozen=True)
+class AeroConfig:
+    """Aerodynamics of the wings (DESIGN.md §4, docs/aerodynamics.md)."""
+
+    model: str = _f(
+        "'unsteady' (lifting line + Wagner lag states), 'quasi_steady' (Dickinson et al. 1999 "
+        "blade elements) or 'none'",
+        "",
+        AERO_MODEL,
+        default="unsteady",
+    )
+    strips_proximal: int = _f("blade elements per proximal segment (each wing)", "", STRIPS, default=3)
+    strips_distal: int = _f("blade elements per distal segment (each wing)", "", STRIPS, default=5)
+    wagner_psi1: float = _f("Wagner psi_1 (R. T. Jones)", "", NONNEGATIVE, default=0.165)
+    wagner_eps1: float = _f("Wagner eps_1 (R. T. Jones)", "", POSITIVE, default=0.0455)
+    wagner_psi2: float = _f("Wagner psi_2 (R. T. Jones)", "", NONNEGATIVE, default=0.335)
+    wagner_eps2: float = _f("Wagner eps_2 (R. T. Jones)", "", POSITIVE, default=0.3)
+    wind: Vec3 = _f("uniform wind velocity, world frame", "m/s", default=(0.0, 0.0, 0.0))
+
+    @staticmethod
+    def check_fields(values: dict[str, Any], path: str, errors: list[str]) -> None:
+        p1, p2 = values.get("wagner_psi1"), values.get("wagner_psi2")
+        if p1 is not None and p2 is not None and not p1 + p2 < 1:
+            errors.append(
+                f"{path}.wagner_psi1 + wagner_psi2 = {p1 + p2!r}: must be < 1 (Phi(0) = 1 - psi_1 - psi_2 > 0)"
+            )
+
+
+@dataclass(frozen=True)
 class Config:
     """A whole aerobat configuration (one preset, possibly overridden)."""
 
@@ -164,6 +195,7 @@ class Config:
     bands: tuple[BandConfig, ...] = field(metadata={"doc": "rubber bands (array of tables)"})
     thrusters: tuple[ThrusterConfig, ...] = field(metadata={"doc": "guard thrusters (array of tables)"})
     gait: GaitConfig = field(metadata={"doc": "prescribed wing gait"})
+    aero: AeroConfig = field(default_factory=AeroConfig, metadata={"doc": "wing aerodynamics"})
 
     @property
     def total_mass(self) -> float:
@@ -282,6 +314,9 @@ def _build(cls: type, raw: Any, path: str, errors: list[str]) -> Any:
             if fld.default is not dataclasses.MISSING:
                 values[name] = fld.default
                 continue
+            if fld.default_factory is not dataclasses.MISSING:
+                values[name] = fld.default_factory()
+                continue
             errors.append(f"{fpath}: missing (required)")
             continue
         values[name] = _build_value(hints[name], raw[name], fpath, fld.metadata, errors)
@@ -309,6 +344,9 @@ def _build_value(tp: Any, value: Any, path: str, md: Any, errors: list[str]) -> 
         if not isinstance(value, str):
             errors.append(f"{path} = {_fmt(value)}: must be a string")
             return None
+        if check == AERO_MODEL and value not in AERO_MODELS:
+            errors.append(f"{path} = {_fmt(value)}: must be one of {', '.join(AERO_MODELS)}")
+            return None
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -316,6 +354,9 @@ def _build_value(tp: Any, value: Any, path: str, md: Any, errors: list[str]) -> 
             return None
         if check == HARMONICS and not 1 <= value <= 64:
             errors.append(f"{path} = {value}: must be an integer in [1, 64]")
+            return None
+        if check == STRIPS and not 1 <= value <= 32:
+            errors.append(f"{path} = {value}: must be an integer in [1, 32]")
             return None
         return value
     if tp is float:

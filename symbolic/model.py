@@ -27,11 +27,13 @@ from aerobat.config import Config, config_from_dict
 from aerobat.errors import ArtefactError
 from aerobat.io import atomic_folder, write_json
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.aero.strips import strip_layout
 from aerobat.symbolic.bands import band_potential, band_rayleigh
 from aerobat.symbolic.gait import Gait, fit_gait
 from aerobat.symbolic.kinematics import KinematicTree, build_tree, forward_kinematics, named_points
 from aerobat.symbolic.lagrange import christoffel_coriolis, kinetic_energy, potential_energy
 from aerobat.symbolic.linalg import cholesky_solve
+from aerobat.symbolic.plant import aero_function, plant_functions, plant_state_table
 from aerobat.symbolic.recursive import crba, rnea
 from aerobat.symbolic.spatial import vee
 from aerobat.symbolic.thrusters import Allocation, allocation, thrust_map, wrench_matrix
@@ -62,6 +64,9 @@ CATALOGUE: dict[str, str] = {
     "body_poses": "world poses (R_world_<body>, p_world_<body>) of the six rigid bodies",
     "points": "world positions of the named points (band anchors, thrusters, wing points) [m]",
     "body_velocities": "angular velocity (body frame) and origin velocity (world) of the six bodies",
+    "aero": "strip aerodynamics aero(q,dq,xi) -> dxi, Q_aero, F_body, M_body, Gamma, downwash",
+    "plant": "plant(x,u,t) -> dx, x = [q_f; dq_f; xi] with the gait prescribed (model.json: plant_state)",
+    "aero_forces": "aero_forces(x,t) -> Q, generalized aerodynamic forces (14) on the plant state",
 }
 
 
@@ -208,6 +213,8 @@ def derive(cfg: Config) -> Model:
         "points": _fn("points", [("q", q)], point_out),
         "body_velocities": _fn("body_velocities", [("q", q), ("dq", dq)], vel_out),
     }
+    f["aero"] = aero_function(cfg, tree)[0]
+    f.update(plant_functions(f["free_dynamics_ext"], f["gait"], f["aero"], nu))
     return Model(cfg, gait, allocation(cfg), f, time.perf_counter() - t0)
 
 
@@ -236,6 +243,14 @@ def model_json(model: Model) -> dict[str, Any]:
             "description": model.allocation.describe(),
         },
         "gait": {"frequency": model.gait.frequency, "coefficients": model.gait.coefficients.tolist()},
+        "aero": {
+            "model": cfg.aero.model,
+            "strips": [
+                {"body": s.body, "station": s.station, "width": s.width, "chord": s.chord, "r_ref": list(s.r_ref)}
+                for s in strip_layout(cfg)
+            ],
+        },
+        "plant_state": plant_state_table(model.functions["aero"].size_in(2)[0]),
         "functions": {
             name: {
                 "file": f"{name}.casadi",

@@ -1,0 +1,127 @@
+"""Strip force models behind one interface: unsteady lifting line + Wagner, the
+quasi-steady blade-element model of Dickinson et al. (1999), or none.
+
+Each model takes the strip kinematics (:class:`StripKinematics`) and its own state xi and
+returns d(xi)/dt and the world-frame force on every strip (applied at the strip's
+reference point). Selected by ``[aero] model`` in the configuration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import casadi as ca
+import numpy as np
+
+from aerobat.config import Config
+from aerobat.symbolic.aero.lifting_line import LiftingLine
+from aerobat.symbolic.aero.strips import EPS_SPEED, Strip, StripKinematics, half_span
+from aerobat.symbolic.aero.wagner import WagnerCoefficients
+
+
+@dataclass(frozen=True)
+class AeroEvaluation:
+    """dxi: state derivative; forces: world force per strip [N]; circulation per strip
+    [m^2/s] and induced downwash [m/s] where the model has them (else None)."""
+
+    dxi: Any
+    forces: list[Any]
+    circulation: Any = None
+    downwash: Any = None
+
+
+class StripForceModel(Protocol):
+    @property
+    def n_states(self) -> int: ...
+
+    @property
+    def name(self) -> str: ...
+
+    def evaluate(self, kin: StripKinematics, xi: Any) -> AeroEvaluation: ...
+
+
+@dataclass(frozen=True)
+class UnsteadyLiftingLine:
+    """Lifting line + Wagner (lifting_line.py); F_i = rho Gamma_i b_i (e_span x v_eff)."""
+
+    line: LiftingLine
+    widths: np.ndarray
+    air_density: float
+    name: str = "unsteady"
+
+    @property
+    def n_states(self) -> int:
+        return self.line.n_states
+
+    def evaluate(self, kin: StripKinematics, xi: Any) -> AeroEvaluation:
+        out = self.line.evaluate(xi, kin.u_n, kin.U)
+        forces = []
+        for i in range(self.line.n):
+            v_eff = kin.v_rel[i] - out["w"][i] * kin.z[i]
+            forces.append(self.air_density * out["Gamma"][i] * float(self.widths[i]) * ca.cross(kin.y[i], v_eff))
+        return AeroEvaluation(out["dxi"], forces, out["Gamma"], out["w"])
+
+
+def dickinson_coefficients(alpha_deg: Any) -> tuple[Any, Any]:
+    """Translational C_L, C_D of Dickinson, Lehmann & Sane (Science 1999), alpha in degrees:
+    C_L = 0.225 + 1.58 sin(2.13 alpha - 7.2 deg), C_D = 1.92 - 1.55 cos(2.04 alpha - 9.82 deg)."""
+    d = np.pi / 180.0
+    return (
+        0.225 + 1.58 * ca.sin((2.13 * alpha_deg - 7.2) * d),
+        1.92 - 1.55 * ca.cos((2.04 * alpha_deg - 9.82) * d),
+    )
+
+
+@dataclass(frozen=True)
+class QuasiSteadyBladeElement:
+    """Quasi-steady blade elements, no state. alpha = atan2(|u_n|, |u_t|) in [0, 90] deg;
+    drag along the relative air velocity, lift perpendicular to it in the chord-normal
+    plane, on the side the air comes from: e_L = -sign(u_t) (e_span x v_hat)."""
+
+    chords: np.ndarray
+    widths: np.ndarray
+    air_density: float
+    name: str = "quasi_steady"
+    n_states: int = 0
+
+    def evaluate(self, kin: StripKinematics, xi: Any) -> AeroEvaluation:
+        forces = []
+        for i in range(len(self.chords)):
+            ut, un, U = kin.u_t[i], kin.u_n[i], kin.U[i]
+            alpha = ca.atan2(ca.fabs(un), ca.fabs(ut) + EPS_SPEED) * (180.0 / np.pi)
+            CL, CD = dickinson_coefficients(alpha)
+            # in-plane relative velocity (spanwise flow ignored, as in strip theory)
+            v_pl = ut * kin.x[i] + un * kin.z[i]
+            qS = 0.5 * self.air_density * float(self.chords[i] * self.widths[i])
+            lift_dir_times_U = -ca.sign(ut) * ca.cross(kin.y[i], v_pl)  # |.| = U
+            forces.append(qS * U * (CL * lift_dir_times_U + CD * v_pl))
+        return AeroEvaluation(ca.SX.zeros(0, 1), forces)
+
+
+@dataclass(frozen=True)
+class NoAero:
+    n: int
+    name: str = "none"
+    n_states: int = 0
+
+    def evaluate(self, kin: StripKinematics, xi: Any) -> AeroEvaluation:
+        return AeroEvaluation(ca.SX.zeros(0, 1), [ca.SX.zeros(3) for _ in range(self.n)])
+
+
+def wagner_of(cfg: Config) -> WagnerCoefficients:
+    a = cfg.aero
+    return WagnerCoefficients(a.wagner_psi1, a.wagner_eps1, a.wagner_psi2, a.wagner_eps2)
+
+
+def make_strip_model(cfg: Config, strips: list[Strip]) -> StripForceModel:
+    """The strip force model selected by ``cfg.aero.model``."""
+    rho = cfg.environment.air_density
+    chords = np.array([s.chord for s in strips])
+    widths = np.array([s.width for s in strips])
+    if cfg.aero.model == "unsteady":
+        line = LiftingLine(np.array([s.station for s in strips]), chords, half_span(cfg), wagner_of(cfg))
+        return UnsteadyLiftingLine(line, widths, rho)
+    if cfg.aero.model == "quasi_steady":
+        return QuasiSteadyBladeElement(chords, widths, rho)
+    return NoAero(len(strips))

@@ -1,0 +1,109 @@
+"""The plant: free dynamics of the 14-DoF model with the aerodynamic states appended.
+
+State x = [q_f; dq_f; xi] (12 + 12 + n_aero, table :func:`plant_state_table`), input u
+(thrusts, N), time t (the gait a(t) is prescribed):
+
+    dx/dt = [dq_f; ddq_f; dxi],   D_ff ddq_f = -D_fa dda - H_f + B_f u + Q_damping,f + Q_aero,f
+
+Q_aero = sum_i J_i(q)^T F_i, the strip forces applied at the strips' reference points.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+
+from aerobat.config import Config
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.aero.models import StripForceModel, make_strip_model
+from aerobat.symbolic.aero.strips import Strip, strip_kinematics, strip_layout
+from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
+from aerobat.symbolic.spatial import cross
+
+
+def aero_function(cfg: Config, tree: KinematicTree) -> tuple[ca.Function, list[Strip], StripForceModel]:
+    """``aero(q,dq,xi) -> dxi, Q_aero, F_body, M_body, Gamma, downwash``.
+
+    F_body, M_body: total strip force on Aerobat and its moment about the body origin,
+    body frame [N, N m]; Gamma, downwash per strip (zeros for models without them).
+    """
+    strips = strip_layout(cfg)
+    model = make_strip_model(cfg, strips)
+    q, dq = ca.SX.sym("q", co.NQ), ca.SX.sym("dq", co.NQ)
+    xi = ca.SX.sym("xi", model.n_states)
+    kin = strip_kinematics(tree, strips, q, dq, cfg.aero.wind)
+    ev = model.evaluate(kin, xi)
+    # Q = sum_i J_i^T F_i in one reverse sweep
+    Q = ca.jtimes(ca.vertcat(*kin.p), q, ca.vertcat(*ev.forces), True)
+    body = forward_kinematics(tree, q)[tree.link_of("body")]
+    F, M = ca.SX.zeros(3), ca.SX.zeros(3)
+    for p, f in zip(kin.p, ev.forces, strict=True):
+        F = F + f
+        M = M + cross(p - body.p, f)
+    n = len(strips)
+    gamma = ev.circulation if ev.circulation is not None else ca.SX.zeros(n)
+    w = ev.downwash if ev.downwash is not None else ca.SX.zeros(n)
+    fn = ca.Function(
+        "aero",
+        [q, dq, xi],
+        [ca.cse(e) for e in (ev.dxi, Q, body.R.T @ F, body.R.T @ M, gamma, w)],
+        ["q", "dq", "xi"],
+        ["dxi", "Q_aero", "F_body", "M_body", "Gamma", "downwash"],
+    )
+    return fn, strips, model
+
+
+def plant_functions(
+    free_dynamics_ext: ca.Function, gait: ca.Function, aero: ca.Function, n_thrusters: int
+) -> dict[str, ca.Function]:
+    """``plant(x,u,t)->dx`` and ``aero_forces(x,t)->Q`` (module docstring)."""
+    n_aero = aero.size_in(2)[0]
+    nf = len(co.FREE)
+    x = ca.SX.sym("x", 2 * nf + n_aero)
+    u, t = ca.SX.sym("u", n_thrusters), ca.SX.sym("t")
+    q, dq = full_coordinates(x, gait(t))
+    a_t = gait(t)
+    dxi, Q = aero(q, dq, x[2 * nf :])[0:2]
+    ddq_f = free_dynamics_ext(q, dq, u, a_t[2], Q)
+    dx = ca.vertcat(x[nf : 2 * nf], ddq_f, dxi)
+    return {
+        "plant": ca.Function("plant", [x, u, t], [ca.cse(dx)], ["x", "u", "t"], ["dx"]),
+        "aero_forces": ca.Function("aero_forces", [x, t], [ca.cse(Q)], ["x", "t"], ["Q"]),
+    }
+
+
+def full_coordinates(x: Any, gait_at_t: Any) -> tuple[Any, Any]:
+    """(q, dq) of the 14 coordinates from the plant state and the gait's (a, da, dda)."""
+    nf = len(co.FREE)
+    parts_q: list[Any] = [None] * co.NQ
+    parts_dq: list[Any] = [None] * co.NQ
+    for k, i in enumerate(co.FREE):
+        parts_q[i], parts_dq[i] = x[k], x[nf + k]
+    for k, i in enumerate(co.WINGS):
+        parts_q[i], parts_dq[i] = gait_at_t[0][k], gait_at_t[1][k]
+    return ca.vertcat(*parts_q), ca.vertcat(*parts_dq)
+
+
+def plant_state_table(n_strips_states: int) -> list[dict[str, Any]]:
+    """Rows (index, name, meaning, unit) of the plant state x."""
+    rows: list[dict[str, Any]] = []
+    for i in co.FREE:
+        c = co.COORDINATES[i]
+        rows.append({"name": c.name, "meaning": c.meaning, "frame": c.frame, "unit": c.unit})
+    for i in co.FREE:
+        c = co.COORDINATES[i]
+        rows.append({"name": f"d_{c.name}", "meaning": f"rate of {c.name}", "frame": c.frame, "unit": f"{c.unit}/s"})
+    for k in range(n_strips_states // 2):
+        for j in (1, 2):
+            rows.append(
+                {
+                    "name": f"z{j}_strip{k}",
+                    "meaning": f"Wagner lag state {j} of strip {k} (filtered normal-wash)",
+                    "frame": "strip",
+                    "unit": "m/s",
+                }
+            )
+    for idx, r in enumerate(rows):
+        r["index"] = idx
+    return rows
