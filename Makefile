@@ -26,6 +26,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/derive.py
+	$(PY) benchmarks/aero.py
 
 clean:
 	rm -rf build .pytest_cache

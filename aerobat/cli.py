@@ -10,10 +10,14 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import aerobat
 from aerobat.config import load_config, preset_names, preset_text
 from aerobat.errors import AerobatError, ArtefactError, ConfigError
+
+if TYPE_CHECKING:
+    from aerobat.symbolic.model import Model
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -51,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
         "demo",
         help="run the whole pipeline on the default preset into ./build",
         description="Run every implemented stage on a preset (default: paper) into OUT (default ./build). "
-        "Stages so far: derive.",
+        "Stages so far: derive (with the aerodynamic plant) and the gait's cycle-mean force.",
     )
     _add_config_args(p)
     p.add_argument("--out", type=Path, default=Path("build"), metavar="DIR", help="build folder (default ./build)")
@@ -70,7 +74,7 @@ def _cmd_presets(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _derive(args: argparse.Namespace, quiet: bool) -> int:
+def _derive(args: argparse.Namespace, quiet: bool) -> Model:
     from aerobat.summary import model_summary
     from aerobat.symbolic.model import derive, save_model
 
@@ -80,13 +84,18 @@ def _derive(args: argparse.Namespace, quiet: bool) -> int:
     if not quiet:
         print(model_summary(model))
     print(f"wrote {path}/ ({len(model.functions)} functions + model.json)")
-    return EXIT_OK
+    return model
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    from aerobat.summary import aero_summary
+
     print(f"== aerobat demo: preset {args.preset or 'paper'} -> {args.out}/")
     print("== derive")
-    return _derive(args, quiet=False)
+    model = _derive(args, quiet=False)
+    print("== aerodynamics")
+    print(aero_summary(model))
+    return EXIT_OK
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -96,7 +105,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "presets":
             return _cmd_presets(args)
         if args.command == "derive":
-            return _derive(args, args.quiet)
+            _derive(args, args.quiet)
+            return EXIT_OK
         if args.command == "demo":
             return _cmd_demo(args)
     except ConfigError as exc:

@@ -36,3 +36,24 @@ def model_summary(model: Model) -> str:
         + (f"; derived in {model.derive_seconds:.2f} s" if model.derive_seconds == model.derive_seconds else "")
     )
     return "\n".join(lines)
+
+
+def aero_summary(model: Model) -> str:
+    """Cycle-mean aerodynamic force of the gait with the body held (periodic orbit)."""
+    from aerobat.symbolic.aero.flapping import held_gait
+    from aerobat.symbolic.spatial import rot_zyx_np
+
+    cfg = model.config
+    if cfg.aero.model == "none":
+        return "aerodynamics: none"
+    r = held_gait(model, cycles=1, periodic_start=True)
+    F_guard = rot_zyx_np(cfg.body.mount_rpy) @ r.mean_F
+    f = ", ".join(f"{v:+.4f}" for v in r.mean_F)
+    g = ", ".join(f"{v:+.4f}" for v in F_guard)
+    return (
+        f"aerodynamics ({cfg.aero.model}, {model['aero'].size_in(2)[0]} states): gait at "
+        f"{cfg.gait.frequency:g} Hz, body held, cycle-mean force on Aerobat\n"
+        f"  body frame  [{f}] N\n  guard frame [{g}] N: upward {F_guard[2]:.4f} N = "
+        f"{F_guard[2] / r.weight:.0%} of Aerobat's weight ({r.weight:.3f} N), "
+        f"{F_guard[2] / (cfg.total_mass * cfg.environment.gravity):.0%} of the total"
+    )

@@ -37,6 +37,7 @@ def test_demo_runs_the_pipeline(tmp_path: Path, capsys) -> None:
     assert main(["demo", "--out", str(tmp_path / "build")]) == 0
     out = capsys.readouterr().out
     assert "hover: weight 1.086 N" in out
+    assert "cycle-mean force on Aerobat" in out and "of Aerobat's weight" in out
     assert (tmp_path / "build" / "model" / "free_dynamics.casadi").is_file()
 
 
