@@ -44,12 +44,14 @@ def aero_function(cfg: Config, tree: KinematicTree) -> tuple[ca.Function, list[S
     n = len(strips)
     gamma = ev.circulation if ev.circulation is not None else ca.SX.zeros(n)
     w = ev.downwash if ev.downwash is not None else ca.SX.zeros(n)
+    outs = [ev.dxi, Q, body.R.T @ F, body.R.T @ M, gamma, w]
+    joint = ca.cse(ca.vertcat(*[ca.vec(o) for o in outs]))  # one CSE pass over all outputs
+    parts, k = [], 0
+    for o in outs:
+        parts.append(ca.reshape(joint[k : k + o.numel()], o.shape))
+        k += o.numel()
     fn = ca.Function(
-        "aero",
-        [q, dq, xi],
-        [ca.cse(e) for e in (ev.dxi, Q, body.R.T @ F, body.R.T @ M, gamma, w)],
-        ["q", "dq", "xi"],
-        ["dxi", "Q_aero", "F_body", "M_body", "Gamma", "downwash"],
+        "aero", [q, dq, xi], parts, ["q", "dq", "xi"], ["dxi", "Q_aero", "F_body", "M_body", "Gamma", "downwash"]
     )
     return fn, strips, model
 

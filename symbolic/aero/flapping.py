@@ -22,7 +22,9 @@ from aerobat.symbolic.plant import full_coordinates
 @dataclass(frozen=True)
 class HeldGaitResult:
     """t (n) [s]; F_body, M_body (n x 3) [N, N m] on Aerobat, body frame; cycle_means_F,
-    cycle_means_M (cycles x 3); the last cycle's mean, mean_F / mean_M; weight of Aerobat [N]."""
+    cycle_means_M (cycles x 3); the last cycle's mean, mean_F / mean_M; weight of Aerobat [N];
+    cycle_means_hold (cycles x 12): mean generalized force that holds the guard and body
+    still, D_fa dda + H_f - Q_aero,f [N, N m] (zero thrust; the bands are inside H)."""
 
     t: np.ndarray
     F_body: np.ndarray
@@ -30,6 +32,8 @@ class HeldGaitResult:
     cycle_means_F: np.ndarray
     cycle_means_M: np.ndarray
     weight: float
+    cycle_means_hold: np.ndarray  # (cycles x 12) mean holding force on the free coordinates [N, N m]
+    xi0: np.ndarray  # aerodynamic states at t = 0 (the periodic orbit's, with periodic_start)
 
     @property
     def mean_F(self) -> np.ndarray:
@@ -39,8 +43,9 @@ class HeldGaitResult:
     def mean_M(self) -> np.ndarray:
         return self.cycle_means_M[-1]
 
-    def mean_F_world(self, R_world_body: np.ndarray) -> np.ndarray:
-        return R_world_body @ self.mean_F
+    @property
+    def mean_hold(self) -> np.ndarray:
+        return self.cycle_means_hold[-1]
 
 
 def held_gait(
@@ -60,37 +65,22 @@ def held_gait(
     """
     if cycles < 1 or steps_per_cycle < 8:
         raise ValueError(f"cycles = {cycles}, steps_per_cycle = {steps_per_cycle}: need >= 1 and >= 8")
-    aero, gait = model["aero"], model["gait"]
-    n_xi = aero.size_in(2)[0]
+    n_xi = model["aero"].size_in(2)[0]
     qf = np.zeros(len(co.FREE)) if q_f is None else np.asarray(q_f, float)
-    T = 1.0 / model.gait.frequency
-    h = T / steps_per_cycle
-    xi, t = ca.SX.sym("xi", n_xi), ca.SX.sym("t")
-    x_held = ca.vertcat(ca.DM(qf), ca.DM.zeros(len(co.FREE)))
-
-    def f(tt: ca.SX, z: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-        q, dq = full_coordinates(x_held, gait(tt))
-        out = aero(q, dq, z)
-        return out[0], out[2], out[3]
-
-    k1, F, M = f(t, xi)
-    k2 = f(t + h / 2, xi + h / 2 * k1)[0]
-    k3 = f(t + h / 2, xi + h / 2 * k2)[0]
-    k4 = f(t + h, xi + h * k3)[0]
-    step = ca.Function("step", [xi, t], [xi + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + h, ca.vertcat(F, M)])
-    cycle = step.mapaccum("cycle", steps_per_cycle, [0, 1], [0, 1])
+    cycle, cycle_end = _cycle_functions(model, steps_per_cycle)
     z: np.ndarray = np.zeros(n_xi)
     t0 = 0.0
     if periodic_start and n_xi:
         # the map is affine in xi: b = map(0), Phi e_j = map(e_j) - b (one batched call)
         starts = np.hstack([np.zeros((n_xi, 1)), np.eye(n_xi)])
-        ends = np.array(cycle.map(n_xi + 1)(starts, 0.0)[0])[:, steps_per_cycle - 1 :: steps_per_cycle]
+        ends = np.array(cycle_end.map(n_xi + 1)(starts, 0.0, qf))
         b = ends[:, 0]
         Phi = ends[:, 1:] - b[:, None]
         z = np.linalg.solve(np.eye(n_xi) - Phi, b)
+    xi_start = np.array(z, dtype=float)
     ts, FM = [], []
     for _ in range(cycles):
-        res = cycle(z, t0)
+        res = cycle(z, t0, qf)
         zs, tt, fm = np.array(res[0]), np.array(res[1]).ravel(), np.array(res[2])
         ts.append(np.concatenate([[t0], tt[:-1]]))
         FM.append(fm.T)
@@ -101,8 +91,51 @@ def held_gait(
     return HeldGaitResult(
         np.concatenate(ts),
         fm_all[:, :3],
-        fm_all[:, 3:],
+        fm_all[:, 3:6],
         means[:, :3],
-        means[:, 3:],
+        means[:, 3:6],
         cfg.aerobat_mass * cfg.environment.gravity,
+        means[:, 6:],
+        xi_start,
     )
+
+
+_CACHE: dict[tuple[int, int], tuple[Model, ca.Function, ca.Function]] = {}
+
+
+def _cycle_functions(model: Model, steps_per_cycle: int) -> tuple[ca.Function, ca.Function]:
+    """(cycle(xi, t0, q_f) -> xi_k, t_k, [F; M; hold]_k, cycle_end(xi, t0, q_f) -> xi(T)),
+    one RK4 cycle with the body held at q_f; built once per model and step count."""
+    key = (id(model), steps_per_cycle)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1], hit[2]
+    aero, gait = model["aero"], model["gait"]
+    n_xi = aero.size_in(2)[0]
+    h = 1.0 / (model.gait.frequency * steps_per_cycle)
+    xi, t, qf = ca.SX.sym("xi", n_xi), ca.SX.sym("t"), ca.SX.sym("q_f", len(co.FREE))
+    x_held = ca.vertcat(qf, ca.SX.zeros(len(co.FREE)))
+    D_fn, H_fn = model.mass_matrix, model.bias_forces
+
+    def f(tt: ca.SX, z: ca.SX) -> tuple[ca.SX, ca.SX]:
+        g = gait(tt)
+        q, dq = full_coordinates(x_held, g)
+        out = aero(q, dq, z)
+        # generalized force that holds the free coordinates still (bands are inside H)
+        hold = D_fn(q)[co.FREE, co.WINGS] @ g[2] + H_fn(q, dq)[co.FREE] - out[1][co.FREE]
+        return out[0], ca.vertcat(out[2], out[3], hold)
+
+    k1, FMH = f(t, xi)
+    k2 = f(t + h / 2, xi + h / 2 * k1)[0]
+    k3 = f(t + h / 2, xi + h / 2 * k2)[0]
+    k4 = f(t + h, xi + h * k3)[0]
+    xi_next = xi + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function("step", [xi, t, qf], [xi_next, t + h, FMH])
+    cycle = step.mapaccum("cycle", steps_per_cycle, [0, 1], [0, 1])
+    xi_step = ca.Function("xi_step", [xi, t, qf], [xi_next, t + h])
+    acc = xi_step.mapaccum("xi_cycle", steps_per_cycle, [0, 1], [0, 1])
+    # MX symbols: calling the mapaccum keeps it one node (SX would unroll every step)
+    xi_m, t_m, qf_m = ca.MX.sym("xi", n_xi), ca.MX.sym("t"), ca.MX.sym("q_f", len(co.FREE))
+    cycle_end = ca.Function("cycle_end", [xi_m, t_m, qf_m], [acc(xi_m, t_m, qf_m)[0][:, -1]])
+    _CACHE[key] = (model, cycle, cycle_end)
+    return cycle, cycle_end

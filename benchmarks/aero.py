@@ -1,0 +1,605 @@
+"""Benchmark the cost of the aerodynamics in the plant of preset "paper" (per evaluation and per simulated second).
+
+Measured in one run (see benchmarks/README.md, section "aero.py"):
+
+1. one evaluation of ``plant(x, u, t)`` (unsteady lifting line with Wagner lag states, the preset's default;
+   quasi-steady; no aerodynamics) against the rigid model alone, ``free_dynamics(q, dq, u, dda)``, and the
+   aerodynamics alone (``aero``): instruction count, CasADi VM time per Python call, ``gcc -O2`` time and
+   compiled time per call (C loop through a function pointer), every compiled function checked against its
+   CasADi Function;
+2. simulated seconds per wall second of ``held_gait`` (body held, wings flapping, RK4): first call and warm;
+3. simulated seconds per wall second of the full plant integrated open loop from x = 0 with equal hover thrust
+   on the four lift thrusters (fixed-step RK4, one gait cycle per ``mapaccum`` call), CasADi VM and compiled C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import dataclasses
+import functools
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from aerobat.config import Config, load_config
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.aero.flapping import held_gait
+from aerobat.symbolic.model import Model, derive
+
+PRESET = "paper"
+CASADI: str = getattr(ca, "__version__", "?")
+GCC = ["gcc", "-O2", "-fPIC", "-shared"]
+COMPILE_TIMEOUT_S = 300.0
+CHECK_RTOL = 1e-9
+RATIO_TARGET = 3.0  # plant with aerodynamics <= 3x the rigid model per evaluation
+RATE_TARGET = 1.0  # held gait: >= 1 simulated second per wall second
+MAP_N = 1000  # evaluations per call of f.map(N) for the VM time without Python overhead
+BLOWUP = 1e3  # |x| above this (or a non-finite value) counts as a numerical blow-up
+AERO_MODELS = {
+    "unsteady": "unsteady (lifting line + Wagner)",
+    "quasi_steady": "quasi-steady",
+    "none": "no aerodynamics",
+}
+LOOP_C = """typedef int (*fn_t)(const double**, double**, long long*, double*, int);
+void bench_loop(void* f, const double** arg, double** res, long long* iw, double* w, long n) {
+  fn_t fn = (fn_t)f;
+  for (long i = 0; i < n; ++i) fn(arg, res, iw, w, 0);
+}
+"""
+
+
+def log(msg: str) -> None:
+    print(msg, flush=True)
+
+
+@dataclass
+class Row:
+    """One Function evaluated once: instructions, VM µs per Python call, gcc s, compiled µs per call."""
+
+    name: str
+    instr: int | None = None
+    vm_us: float | None = None
+    map_us: float | None = None  # VM time per evaluation inside one call of f.map(N): no Python overhead
+    gcc_s: float | str | None = None  # seconds, or "timeout" / "failed"
+    c_us: float | None = None
+    c_err: float | None = None  # largest relative error of the compiled C against the Function
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Sim:
+    """One open-loop simulation: simulated seconds, wall seconds of the first call and warm median."""
+
+    name: str
+    sim_s: float
+    first_s: float | None = None
+    warm_s: float | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def first_rate(self) -> float | None:
+        return self.sim_s / self.first_s if self.first_s else None
+
+    @property
+    def warm_rate(self) -> float | None:
+        return self.sim_s / self.warm_s if self.warm_s else None
+
+
+# --- compiled functions -------------------------------------------------------------------------------
+
+
+class CFunc:
+    """A CasADi Function compiled to C and loaded with ctypes, with its own input, output and work buffers."""
+
+    def __init__(self, lib: ctypes.CDLL, f: ca.Function) -> None:
+        self.f = f
+        self.fn = getattr(lib, f.name())
+        self.fn.argtypes, self.fn.restype = [ctypes.c_void_p] * 4 + [ctypes.c_int], ctypes.c_int
+        self.ptr = ctypes.cast(self.fn, ctypes.c_void_p)
+        self.ins = [(ctypes.c_double * max(f.nnz_in(i), 1))() for i in range(f.n_in())]
+        self.outs = [(ctypes.c_double * max(f.nnz_out(i), 1))() for i in range(f.n_out())]
+        self.arg = (ctypes.POINTER(ctypes.c_double) * max(f.sz_arg(), f.n_in(), 1))()
+        self.res = (ctypes.POINTER(ctypes.c_double) * max(f.sz_res(), f.n_out(), 1))()
+        for k, buf in enumerate(self.ins):
+            self.arg[k] = ctypes.cast(buf, ctypes.POINTER(ctypes.c_double))
+        for k, buf in enumerate(self.outs):  # every output gets a buffer: nothing is skipped
+            self.res[k] = ctypes.cast(buf, ctypes.POINTER(ctypes.c_double))
+        self.iw = (ctypes.c_longlong * max(f.sz_iw(), 1))()
+        self.w = (ctypes.c_double * max(f.sz_w(), 1))()
+        self.in_views = [np.ctypeslib.as_array(b)[: f.nnz_in(i)] for i, b in enumerate(self.ins)]
+        self.out_views = [np.ctypeslib.as_array(b)[: f.nnz_out(i)] for i, b in enumerate(self.outs)]
+
+    def set_inputs(self, *values: Any) -> None:
+        for view, v in zip(self.in_views, values, strict=True):
+            view[:] = np.ravel(np.asarray(v, float), order="F")
+
+    def call(self) -> None:
+        self.fn(self.arg, self.res, self.iw, self.w, 0)
+
+    def __call__(self, *values: Any) -> list[np.ndarray]:
+        """Dense outputs (as the Function's DM outputs, column-major)."""
+        self.set_inputs(*values)
+        self.call()
+        dense = []
+        for i, view in enumerate(self.out_views):
+            rows, cols = self.f.sparsity_out(i).get_triplet()
+            out = np.zeros(self.f.size_out(i))
+            out[np.asarray(rows, int), np.asarray(cols, int)] = view
+            dense.append(out)
+        return dense
+
+    def us_per_call(self, loop: Callable[..., None], values: Sequence[Any], repeats: int) -> float:
+        """Median over ``repeats`` of the time per call [µs] of a C loop of n calls (n: ~0.2 s per repeat)."""
+        self.set_inputs(*values)
+
+        def run(n: int) -> float:
+            t0 = time.perf_counter()
+            loop(self.ptr, self.arg, self.res, self.iw, self.w, n)
+            return time.perf_counter() - t0
+
+        n = 100
+        while (t := run(n)) < 0.05:
+            n *= 4
+        n = max(100, int(n * 0.2 / t))
+        return 1e6 * statistics.median(run(n) / n for _ in range(repeats))
+
+
+def compile_c(src: Path) -> tuple[float | str, ctypes.CDLL | None]:
+    """gcc -O2 -fPIC -shared; returns (seconds | "timeout" | "failed", loaded library or None)."""
+    so = src.with_suffix(".so")
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run([*GCC, "-o", str(so), str(src), "-lm"], capture_output=True, timeout=COMPILE_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        return "timeout", None
+    if proc.returncode != 0:
+        log(proc.stderr.decode(errors="replace")[-2000:])
+        return "failed", None
+    return time.perf_counter() - t0, ctypes.CDLL(str(so))
+
+
+def compile_function(f: ca.Function, work: Path, stem: str) -> tuple[float | str, CFunc | None]:
+    """C code of ``f`` (CasADi CodeGenerator), gcc -O2, loaded: (gcc seconds or "timeout"/"failed", CFunc)."""
+    cg = ca.CodeGenerator(f"{stem}.c", {"with_header": False, "casadi_int": "long long int"})
+    cg.add(f)
+    cg.generate(str(work) + "/")
+    gcc_s, lib = compile_c(work / f"{stem}.c")
+    return gcc_s, None if lib is None else CFunc(lib, f)
+
+
+def rel_err(a: Sequence[np.ndarray], b: Sequence[np.ndarray]) -> float:
+    """Largest over the outputs of max |a - b| / max |b| (absolute where b is all zeros)."""
+    errs = []
+    for x, y in zip(a, b, strict=True):
+        x, y = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
+        if y.size:
+            errs.append(float(np.abs(x - y).max() / (np.abs(y).max() or 1.0)))
+    return max(errs, default=0.0)
+
+
+def outputs(f: ca.Function, values: Sequence[Any]) -> list[np.ndarray]:
+    """All outputs of ``f`` at ``values`` as dense numpy arrays (a list also for a single output)."""
+    return [np.array(o) for o in f.call([ca.DM(np.asarray(v, float)) for v in values])]
+
+
+def vm_us_per_call(f: ca.Function, values: Sequence[Any], repeats: int) -> float:
+    """Median over ``repeats`` of the time per Python call ``f(*values)`` [µs] (CasADi's VM, DM outputs)."""
+
+    def run(n: int) -> float:
+        t0 = time.perf_counter()
+        for _ in range(n):
+            f(*values)
+        return time.perf_counter() - t0
+
+    n = 20
+    while (t := run(n)) < 0.05:
+        n *= 4
+    n = max(20, int(n * 0.2 / t))
+    return 1e6 * statistics.median(run(n) / n for _ in range(repeats))
+
+
+def vm_map_us(f: ca.Function, values: Sequence[Any], repeats: int, n: int = MAP_N) -> float:
+    """Median over ``repeats`` of the VM time per evaluation [µs] inside one Python call of ``f.map(n)``
+    (the same arguments broadcast to all n evaluations): the VM without the Python-call overhead."""
+    fm = f.map(n)
+    fm(*values)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fm(*values)
+        times.append(time.perf_counter() - t0)
+    return 1e6 * statistics.median(times) / n
+
+
+def measure(name: str, f: ca.Function, values: Sequence[Any], work: Path | None, stem: str,
+            loop: Callable[..., None], repeats: int, failures: list[str]) -> Row:  # fmt: skip
+    """Instructions, VM time, C generation + gcc, numeric check and compiled time of one Function
+    (``work`` None: VM only)."""
+    row = Row(name, instr=f.n_instructions())
+    row.vm_us, row.map_us = vm_us_per_call(f, values, repeats), vm_map_us(f, values, repeats)
+    log(f"  {name}: {row.instr:,} instructions, VM {row.vm_us:.1f} µs/call, {row.map_us:.1f} µs/eval in map")
+    if work is None:
+        return row
+    log(f"  {name}: gcc -O2 {stem}.c ...")
+    row.gcc_s, cf = compile_function(f, work, stem)
+    if cf is None:
+        row.notes.append(f"gcc {row.gcc_s} (limit {COMPILE_TIMEOUT_S:.0f} s): no compiled timing")
+        return row
+    row.c_err = rel_err(cf(*values), outputs(f, values))
+    if not row.c_err <= CHECK_RTOL:
+        failures.append(f"{name}: compiled C vs Function max rel err {row.c_err:.1e} > {CHECK_RTOL:g}")
+    row.c_us = cf.us_per_call(loop, values, repeats)
+    return row
+
+
+# --- the model, the states ------------------------------------------------------------------------------------
+
+
+def with_aero(cfg: Config, model: str) -> Config:
+    return dataclasses.replace(cfg, aero=dataclasses.replace(cfg.aero, model=model))
+
+
+def hover_u(cfg: Config) -> np.ndarray:
+    """Equal thrust on the four lift thrusters summing to the weight of guard + Aerobat, zero on the side ones."""
+    u = np.zeros(len(cfg.thrusters))
+    u[:4] = cfg.total_mass * cfg.environment.gravity / 4
+    return u
+
+
+def random_state(n_xi: int, seed: int = 7) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """(q, dq, xi, dda, t): a random state away from the Euler singularities (as in the tests)."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-1.0, 1.0, co.NQ)
+    q[[4, 10]] = rng.uniform(-1.2, 1.2, 2)
+    q[[6, 7, 8]] *= 0.05
+    return q, rng.normal(0.0, 1.0, co.NQ), rng.normal(0.0, 0.5, n_xi), rng.normal(0.0, 10.0, 2), 0.037
+
+
+def aero_joint(aero: ca.Function, n_out: int, name: str) -> ca.Function:
+    """The first ``n_out`` outputs of ``aero`` inlined in SX and cse'd *together* (the shipped ``aero`` cse's
+    each output on its own); n_out = 2: dxi and Q_aero, what the plant uses."""
+    q, dq, xi = ca.SX.sym("q", co.NQ), ca.SX.sym("dq", co.NQ), ca.SX.sym("xi", aero.size_in(2)[0])
+    outs = aero(q, dq, xi)[0:n_out]
+    return ca.Function(name, [q, dq, xi], ca.cse(list(outs)), ["q", "dq", "xi"], aero.name_out()[:n_out])
+
+
+def rk4_cycle(plant: ca.Function, u: np.ndarray, period: float, steps: int) -> tuple[ca.Function, ca.Function]:
+    """(step, cycle), ``cycle(x0, t0) -> (X, T)``: ``steps`` fixed RK4 steps of ``plant(x, u, t)`` (u constant), SX step
+    inlined and cse'd, ``mapaccum`` over one gait cycle (X: nx x steps, the states after each step)."""
+    x, t = ca.SX.sym("x", plant.size_in(0)[0]), ca.SX.sym("t")
+    h = period / steps
+    ud = ca.DM(u)
+    k1 = plant(x, ud, t)
+    k2 = plant(x + h / 2 * k1, ud, t + h / 2)
+    k3 = plant(x + h / 2 * k2, ud, t + h / 2)
+    k4 = plant(x + h * k3, ud, t + h)
+    step = ca.Function("rk4_step", [x, t], [ca.cse(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)), t + h])
+    return step, step.mapaccum("rk4_cycle", steps, [0, 1], [0, 1])
+
+
+@dataclass
+class OpenLoop:
+    """An open-loop run: simulated seconds integrated (up to the end of the cycle that blew up), the largest
+    |x_i| per state over the finite part, the last finite state and the time of the blow-up (None: none)."""
+
+    sim_s: float
+    peak: np.ndarray
+    x_last: np.ndarray
+    t_blow: float | None
+
+
+def integrate(cycle: Callable[[np.ndarray, float], tuple[np.ndarray, np.ndarray]], x0: np.ndarray,
+              cycles: int) -> OpenLoop:  # fmt: skip
+    """Run up to ``cycles`` gait cycles from x0 at t = 0; stop after the cycle in which a state becomes
+    non-finite or exceeds ``BLOWUP``."""
+    x, t, peak = x0, 0.0, np.zeros_like(x0)
+    for _ in range(cycles):
+        X, T = cycle(x, t)
+        bad = ~np.isfinite(X).all(axis=0) | (np.abs(np.nan_to_num(X, nan=np.inf)).max(axis=0) > BLOWUP)
+        if bad.any():
+            j = int(np.argmax(bad))
+            if j:
+                peak = np.maximum(peak, np.abs(X[:, :j]).max(axis=1))
+                x = X[:, j - 1].copy()
+            return OpenLoop(float(T.ravel()[-1]), peak, x, float(T.ravel()[j]))
+        peak = np.maximum(peak, np.abs(X).max(axis=1))
+        x, t = X[:, -1].copy(), float(T.ravel()[-1])
+    return OpenLoop(t, peak, x, None)
+
+
+def vm_cycle(cycle: ca.Function) -> Callable[[np.ndarray, float], tuple[np.ndarray, np.ndarray]]:
+    """``cycle`` called from Python (CasADi's VM): (X, T) as numpy arrays."""
+
+    def run(x: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        X, T = outputs(cycle, [x, t])
+        return X, T
+
+    return run
+
+
+def timed_runs(fn: Callable[[], Any], repeats: int) -> tuple[float, float, Any]:
+    """(first call s, median of ``repeats`` further calls s, result of the first call)."""
+    t0 = time.perf_counter()
+    out = fn()
+    first = time.perf_counter() - t0
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return first, statistics.median(times), out
+
+
+# --- report ---------------------------------------------------------------------------------------------------
+
+
+def fmt(x: Any, spec: str) -> str:
+    return "—" if x is None else x if isinstance(x, str) else format(x, spec)
+
+
+def md_table(head: list[str], rows: list[list[str]]) -> str:
+    w = [max(len(x) for x in col) for col in zip(head, *rows, strict=True)]
+
+    def line(cells: list[str]) -> str:
+        return "| " + " | ".join(c.ljust(w[k]) if k == 0 else c.rjust(w[k]) for k, c in enumerate(cells)) + " |"
+
+    return "\n".join([line(head), "|" + "|".join("-" * (n + 2) for n in w) + "|", *map(line, rows)])
+
+
+def eval_table(rows: list[Row]) -> str:
+    head = ["function (one evaluation)", "instr", "VM µs", "VM map µs", "gcc -O2 s", "C µs", "C vs VM"]
+    specs = [",d", ".1f", ".1f", ".2f", ".2f", ".0e"]
+    vals = lambda r: (r.instr, r.vm_us, r.map_us, r.gcc_s, r.c_us, r.c_err)  # noqa: E731
+    return md_table(head, [[r.name, *map(fmt, vals(r), specs)] for r in rows])
+
+
+def sim_table(sims: list[Sim]) -> str:
+    head = ["open-loop run", "sim s", "first wall s", "warm wall s", "sim s / wall s, first", "warm"]
+    specs = [".3f", ".3f", ".3f", ".2f", ".2f"]
+    vals = lambda s: (s.sim_s, s.first_s, s.warm_s, s.first_rate, s.warm_rate)  # noqa: E731
+    return md_table(head, [[s.name, *map(fmt, vals(s), specs)] for s in sims])
+
+
+def ratio(a: Any, b: Any) -> str:
+    ok = isinstance(a, int | float) and isinstance(b, int | float) and b
+    return f"{a / b:,.2f}×" if ok else "n/a"
+
+
+def report(rows: dict[str, Row], sims: dict[str, Sim], failures: list[str]) -> tuple[list[str], list[str]]:
+    """(ratio lines, PASS/FAIL target lines)."""
+    rig = rows["rigid"]
+    ratios = []
+    for key in ("plant_unsteady", "plant_quasi_steady", "plant_none", "aero_dxi_Q", "aero_all", "aero_all_joint"):
+        r = rows[key]
+        ratios.append(
+            f"{r.name} / rigid: instructions {ratio(r.instr, rig.instr)}, VM per call {ratio(r.vm_us, rig.vm_us)}, "
+            f"VM in map {ratio(r.map_us, rig.map_us)}, compiled {ratio(r.c_us, rig.c_us)}, "
+            f"gcc {ratio(r.gcc_s, rig.gcc_s)}"
+        )
+    ov, pu, pn = rows.get("overhead"), rows["plant_unsteady"], rows["plant_none"]
+    if ov and ov.vm_us and rig.vm_us and pu.vm_us:
+        ratios.append(
+            f"Python-call overhead (trivial Function, numpy arguments): {ov.vm_us:.1f} µs per call = "
+            f"{ov.vm_us / rig.vm_us:.0%} of the rigid model's and {ov.vm_us / pu.vm_us:.0%} of the unsteady "
+            "plant's VM time per call"
+        )
+    if pu.instr and pn.instr and pu.c_us and pn.c_us:
+        ratios.append(
+            f"aerodynamic share of the unsteady plant (plant - no-aero plant): {pu.instr - pn.instr:,} instructions "
+            f"({(pu.instr - pn.instr) / pu.instr:.0%}), {pu.c_us - pn.c_us:.2f} µs compiled "
+            f"({(pu.c_us - pn.c_us) / pu.c_us:.0%})"
+        )
+    vm, cc = sims.get("rk4_vm"), sims.get("rk4_c")
+    if vm and cc:
+        ratios.append(f"full-plant RK4, warm: compiled C / CasADi VM speed = {ratio(cc.warm_rate, vm.warm_rate)}")
+    verdict = lambda ok: "SKIP" if ok is None else "PASS" if ok else "FAIL"  # noqa: E731
+    r_instr = pu.instr / rig.instr if pu.instr and rig.instr else None
+    r_c = pu.c_us / rig.c_us if pu.c_us and rig.c_us else None
+    held = sims["held_unsteady"]
+    targets = [
+        f"{verdict(None if r_instr is None else r_instr <= RATIO_TARGET)}  plant (unsteady aero) <= "
+        f"{RATIO_TARGET:g}x the rigid model, instructions: {fmt(r_instr, '.2f')}x",
+        f"{verdict(None if r_c is None else r_c <= RATIO_TARGET)}  plant (unsteady aero) <= "
+        f"{RATIO_TARGET:g}x the rigid model, compiled time per call: {fmt(r_c, '.2f')}x",
+        f"{verdict(held.first_rate is not None and held.first_rate >= RATE_TARGET)}  held gait (unsteady) >= "
+        f"{RATE_TARGET:g} simulated s per wall s, first call (setup included): {fmt(held.first_rate, '.2f')}",
+        f"{verdict(held.warm_rate is not None and held.warm_rate >= RATE_TARGET)}  held gait (unsteady) >= "
+        f"{RATE_TARGET:g} simulated s per wall s, warm median: {fmt(held.warm_rate, '.2f')}",
+        f"{verdict(not failures)}  every compiled function reproduces its CasADi Function to {CHECK_RTOL:g} relative",
+    ]
+    return ratios, targets
+
+
+# --- the run --------------------------------------------------------------------------------------------------
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3, help="repeats for the medians (default 3)")
+    ap.add_argument("--cycles", type=int, default=6, help="gait cycles per open-loop run (default 6)")
+    ap.add_argument("--steps", type=int, default=400, help="RK4 steps per gait cycle (default 400)")
+    ap.add_argument("--skip-rk4-c", action="store_true", help="skip compiling the full-plant RK4 cycle (gcc ~10 s+)")
+    ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
+    ap.add_argument("--workdir", type=Path, help="keep the generated C and .so here (default: a temporary dir)")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="aerobat-bench-aero-") as tmp:
+        work = args.workdir or Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        return run(args, work)
+
+
+def run(args: argparse.Namespace, work: Path) -> int:
+    cfg = load_config(PRESET)
+    (work / "loop.c").write_text(LOOP_C)
+    _, loop_lib = compile_c(work / "loop.c")
+    assert loop_lib is not None, "cannot compile the timing loop with gcc"
+    loop = loop_lib.bench_loop
+    loop.argtypes, loop.restype = [ctypes.c_void_p] * 5 + [ctypes.c_long], None
+    u = hover_u(cfg)
+    log(f"preset {PRESET!r} (config digest {cfg.digest()[:12]}), casadi {CASADI}, default aero model "
+        f"{cfg.aero.model!r}, work dir {work}")  # fmt: skip
+    log(f"hover input u = {np.round(u, 4).tolist()} N (sum {u.sum():.4f} N = total weight)")
+
+    log("[0] derive() for each aerodynamic model ...")
+    models: dict[str, Model] = {}
+    for key in AERO_MODELS:
+        t0 = time.perf_counter()
+        models[key] = derive(with_aero(cfg, key))
+        log(f"  {key}: derive {time.perf_counter() - t0:.2f} s")
+    m = models["unsteady"]
+
+    log("[1] one evaluation: rigid model, plants, aerodynamics alone ...")
+    failures: list[str] = []
+    rows: dict[str, Row] = {}
+    q, dq, xi, dda, t = random_state(m["aero"].size_in(2)[0])
+    rows["rigid"] = measure(
+        "rigid: free_dynamics(q,dq,u,dda)", m["free_dynamics"], [q, dq, u, dda], work, "rigid", loop,
+        args.repeats, failures,
+    )  # fmt: skip
+    a, b, c = ca.SX.sym("x", m["plant"].size_in(0)[0]), ca.SX.sym("u", len(u)), ca.SX.sym("t")
+    trivial = ca.Function("trivial", [a, b, c], [c])
+    x = np.concatenate([q[co.FREE], dq[co.FREE], xi])
+    rows["overhead"] = measure(
+        "trivial Function, plant's inputs (Python-call overhead)", trivial, [x, u, t], None, "", loop, args.repeats,
+        failures,
+    )  # fmt: skip
+    for key, label in AERO_MODELS.items():
+        plant = models[key]["plant"]
+        n_xi = plant.size_in(0)[0] - 2 * len(co.FREE)
+        x = np.concatenate([q[co.FREE], dq[co.FREE], xi[:n_xi]])
+        rows[f"plant_{key}"] = measure(
+            f"plant(x,u,t), {label}", plant, [x, u, t], work, f"plant_{key}", loop, args.repeats, failures
+        )
+    rows["aero_dxi_Q"] = measure(
+        "aero alone, unsteady: dxi + Q_aero", aero_joint(m["aero"], 2, "aero_dxi_Q"), [q, dq, xi], work,
+        "aero_dxi_q", loop, args.repeats, failures,
+    )  # fmt: skip
+    rows["aero_all"] = measure(
+        "aero alone, unsteady: all 6 outputs (shipped)", m["aero"], [q, dq, xi], work, "aero_all", loop,
+        args.repeats, failures,
+    )  # fmt: skip
+    rows["aero_all_joint"] = measure(
+        "aero alone, unsteady: all 6 outputs, joint cse", aero_joint(m["aero"], 6, "aero_joint"), [q, dq, xi],
+        work, "aero_joint", loop, args.repeats, failures,
+    )  # fmt: skip
+
+    log(f"[2] held gait (body held, wings flapping): {args.cycles} cycles x {args.steps} RK4 steps ...")
+    sims: dict[str, Sim] = {}
+    for key in ("unsteady", "quasi_steady"):
+        mk = models[key]
+        s = Sim(f"held_gait, {AERO_MODELS[key]}", args.cycles / mk.gait.frequency)
+        s.first_s, s.warm_s, res = timed_runs(functools.partial(held_gait, mk, args.cycles, args.steps), args.repeats)
+        s.notes.append(f"r.t[-1] = {res.t[-1]:.4f} s (start of the last step), mean F_body {np.round(res.mean_F, 4)}")
+        s.notes.append("the first call builds held_gait's step functions; warm calls too, unless held_gait caches them")
+        sims[f"held_{key}"] = s
+        log(f"  {s.name}: first {s.first_s:.3f} s, warm {s.warm_s:.3f} s for {s.sim_s:.3f} simulated s")
+
+    log(f"[3] full plant open loop (not held) from x = 0, hover u, RK4 {args.steps} steps per cycle ...")
+    period = 1.0 / m.gait.frequency
+    plant = m["plant"]
+    x0 = np.zeros(plant.size_in(0)[0])
+    t0 = time.perf_counter()
+    step, cycle = rk4_cycle(plant, u, period, args.steps)
+    build_s = time.perf_counter() - t0
+
+    s = Sim(f"full plant RK4, {AERO_MODELS['unsteady']}, CasADi VM", args.cycles * period)
+    s.first_s, s.warm_s, ol = timed_runs(lambda: integrate(vm_cycle(cycle), x0, args.cycles), args.repeats)
+    s.first_s += build_s
+    s.sim_s = ol.sim_s
+    s.notes.append(f"step + mapaccum build {build_s:.2f} s (in the first wall s); RK4 step (4 plant evaluations, "
+                   f"SX, cse) {step.n_instructions():,} instructions")  # fmt: skip
+    s.notes.append(state_note(ol))
+    if ol.t_blow is not None:
+        s.notes.append(f"stopped after the cycle that blew up: sim s = {ol.sim_s:.3f} of {args.cycles * period:.3f}")
+        fine = rk4_cycle(plant, u, period, 4 * args.steps)[1]
+        ol4 = integrate(vm_cycle(fine), x0, args.cycles)
+        s.notes.append(
+            f"step-size check, {4 * args.steps} steps per cycle (one untimed run): "
+            + ("no blow-up" if ol4.t_blow is None else f"blew up at t = {ol4.t_blow:.4f} s")
+        )
+    sims["rk4_vm"] = s
+    log(f"  {s.name}: first {s.first_s:.3f} s, warm {s.warm_s:.3f} s for {s.sim_s:.3f} simulated s")
+    for note in s.notes[1:]:
+        log(f"    {note}")
+    if not args.skip_rk4_c:
+        t0 = time.perf_counter()
+        gcc_s, cf = compile_function(cycle, work, "rk4_cycle")
+        cg_s = time.perf_counter() - t0
+        s = Sim(f"full plant RK4, {AERO_MODELS['unsteady']}, compiled C", args.cycles * period)
+        if cf is None:
+            s.notes.append(f"gcc {gcc_s}: no compiled run")
+        else:
+            ref = outputs(cycle, [x0, 0.0])
+            err = rel_err(cf(x0, 0.0), ref)
+            if not err <= CHECK_RTOL and np.isfinite(ref[0]).all():
+                failures.append(f"rk4_cycle: compiled C vs Function max rel err {err:.1e} > {CHECK_RTOL:g}")
+
+            def c_cycle(x: np.ndarray, tt: float) -> tuple[np.ndarray, np.ndarray]:
+                cf.set_inputs(x, tt)
+                cf.call()
+                return cf.out_views[0].reshape(cf.f.size_out(0), order="F"), cf.out_views[1]
+
+            s.first_s, s.warm_s, ol = timed_runs(lambda: integrate(c_cycle, x0, args.cycles), args.repeats)
+            s.first_s += cg_s
+            s.sim_s = ol.sim_s
+            s.notes.append(f"C generation + gcc -O2 {cg_s:.2f} s (gcc {fmt(gcc_s, '.2f')} s, in the first wall s); "
+                           f"first cycle vs VM max rel err {err:.0e}")  # fmt: skip
+            s.notes.append(state_note(ol))
+        sims["rk4_c"] = s
+        log(f"  {s.name}: first {fmt(s.first_s, '.3f')} s, warm {fmt(s.warm_s, '.3f')} s for {s.sim_s:.3f} "
+            "simulated s")  # fmt: skip
+        for note in s.notes:
+            log(f"    {note}")
+
+    ratios, targets = report(rows, sims, failures)
+    log("\n" + eval_table(list(rows.values())))
+    log(f"instr: CasADi n_instructions(). VM µs: per Python call with numpy arguments, median of {args.repeats}.")
+    log(f"VM map µs: per evaluation inside one call of f.map({MAP_N}) (no Python overhead), median of {args.repeats}.")
+    log(f"C µs: compiled C per call in a C loop, median of {args.repeats}. C vs VM: largest relative difference.")
+    log("\n" + sim_table(list(sims.values())))
+    log(f"{args.cycles} gait cycles at {m.gait.frequency:g} Hz, {args.steps} RK4 steps per cycle; warm: median of "
+        f"{args.repeats}.")  # fmt: skip
+    log("\nratios\n  " + "\n  ".join(ratios) + "\n\ntargets\n  " + "\n  ".join(targets))
+    notes = [(k, n) for k, r in rows.items() for n in r.notes] + [(k, n) for k, r in sims.items() for n in r.notes]
+    for name, note in notes:
+        log(f"  note [{name}]: {note}")
+    for msg in failures:
+        log(f"  failure: {msg}")
+    if args.json:
+        out = {"preset": PRESET, "config_digest": cfg.digest(), "casadi": CASADI, "cycles": args.cycles,
+               "steps": args.steps,
+               "rows": {k: asdict(r) for k, r in rows.items()},
+               "sims": {k: asdict(s) | {"first_rate": s.first_rate, "warm_rate": s.warm_rate} for k, s in sims.items()},
+               "ratios": ratios, "targets": targets, "check_failures": failures}  # fmt: skip
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    return 1 if failures else 0
+
+
+def state_note(r: OpenLoop) -> str:
+    """One line on an open-loop run: blow-up, the largest |state| over the run, the last (finite) state."""
+    nf = len(co.FREE)
+    names = [co.COORDINATES[i].name for i in co.FREE]
+    names += [f"d_{n}" for n in names] + [f"xi[{k}]" for k in range(len(r.x_last) - 2 * nf)]
+    p, x = r.peak, r.x_last
+    i, j, k = int(np.argmax(p)), int(np.argmax(p[:nf])), nf + int(np.argmax(p[nf : 2 * nf]))
+    head = "no blow-up" if r.t_blow is None else f"BLEW UP (non-finite or |x| > {BLOWUP:g}) at t = {r.t_blow:.4f} s"
+    last = "at the end" if r.t_blow is None else "just before"
+    big = ", ".join(f"{names[n]} {x[n]:+.3g}" for n in np.argsort(-np.abs(x[:nf]))[:3])
+    r_max = nf + int(np.argmax(np.abs(x[nf : 2 * nf])))
+    return (f"{head}; largest |x| over the finite part {names[i]} {p[i]:.3g}, |q_f| {names[j]} {p[j]:.3g}, "
+            f"|dq_f| {names[k]} {p[k]:.3g}; {last}: {big}, largest rate {names[r_max]} {x[r_max]:+.3g}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    sys.exit(main())

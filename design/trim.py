@@ -1,0 +1,153 @@
+"""Hover trim: the thrusts that hold the guard at the reference against the gait's
+cycle-mean forces, and Aerobat's mean pose in the bands.
+
+With the guard held at the reference pose and Aerobat's body at q_u, the wings flapping
+and the aerodynamic states on their periodic orbit (:func:`held_gait`), the mean
+generalized force needed to hold the free coordinates still is
+W(q_u) = mean_t [D_fa dda + H_f - Q_aero,f] (bands and gravity inside H). The trim is
+
+    W_u(q_u*) = 0                       (the bands balance Aerobat's mean load)
+    B_g u* = W_g(q_u*),  f_min <= u* <= f_max   (the thrusters balance the guard's)
+
+solved by Newton steps on q_u with a finite-difference Jacobian of the true residual
+(bands, gravity, wing inertia and aerodynamics) and backtracking, then a bounded
+least-squares allocation. The mean disturbance on the guard is then
+x_3* = h_G(x_1*, 0) - B_g u* (the guard's own equation at rest).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from aerobat.design.extended_state import ExtendedStateModel
+from aerobat.errors import AerobatError
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.aero.flapping import HeldGaitResult, held_gait
+from aerobat.symbolic.model import Model
+from aerobat.symbolic.spatial import rot_axis
+
+
+def rot_axis_np(axis: int, angle: float) -> np.ndarray:
+    return np.array(rot_axis(axis, angle), dtype=float)
+
+
+class TrimError(AerobatError):
+    """No hover trim within the thrust limits (or Newton did not converge)."""
+
+
+@dataclass(frozen=True)
+class HoverTrim:
+    """q_f: guard + body coordinates at trim (12) [m, rad] (the guard's roll and pitch
+    are the trim attitude); u: thrusts (n_u) [N]; xi0: aerodynamic states at phase 0 of
+    the periodic orbit; x3: mean generalized force of Aerobat on the guard (6) [N, N m];
+    body_residual, allocation_residual [N, N m]; iterations (Newton steps in all)."""
+
+    q_f: np.ndarray
+    u: np.ndarray
+    xi0: np.ndarray
+    x3: np.ndarray
+    body_residual: np.ndarray
+    allocation_residual: np.ndarray
+    iterations: int
+
+
+def hover_trim(
+    model: Model,
+    es: ExtendedStateModel,
+    reference: np.ndarray | None = None,
+    tol: float = 1e-7,
+    max_iter: int = 20,
+    steps_per_cycle: int = 100,
+) -> HoverTrim:
+    """The hover trim at guard position and yaw ``reference`` = (x, y, z, yaw) (default zeros).
+
+    The guard's roll and pitch are part of the trim: a force that no thruster can make
+    (here a backward or sideways force, the side thrusters pushing only forward) is made
+    by tilting, as a multirotor does, so the trim attitude tilts the lift thrusters'
+    resultant onto the required force.
+    """
+    ref = np.zeros(4) if reference is None else np.asarray(reference, float)
+    if ref.shape != (4,):
+        raise ValueError(f"reference = {ref.tolist()}: must be (x, y, z, yaw) [m, m, m, rad]")
+    nf = len(co.FREE)
+    g_rows = [co.FREE.index(i) for i in co.GUARD]
+    u_rows = [co.FREE.index(i) for i in co.BODY]
+    t = model.config.thrusters
+    lo, hi = np.array([x.f_min for x in t]), np.array([x.f_max for x in t])
+    q_f = np.zeros(nf)
+    tilt = np.zeros(2)  # guard roll, pitch
+    iterations = 0
+    K: np.ndarray | None = None
+    for _outer in range(max_iter):
+        q_f[g_rows] = [ref[0], ref[1], ref[2], tilt[0], tilt[1], ref[3]]
+        q_f, r, it, K = _body_trim(model, q_f, u_rows, tol, max_iter, steps_per_cycle, K)
+        iterations += it
+        W = r.mean_hold[g_rows]
+        q = np.zeros(co.NQ)
+        q[co.GUARD] = q_f[g_rows]
+        B_g = np.array(model.thrust_map(q))[co.GUARD]
+        sol = lsq_linear(B_g, W, bounds=(lo, hi + 1e-15), method="bvls")
+        alloc_res = B_g @ sol.x - W
+        if np.max(np.abs(alloc_res)) < 1e-9 * max(1.0, float(np.max(np.abs(W)))):
+            break
+        # tilt the guard's z axis onto the required force, in the yaw frame
+        F = rot_axis_np(2, ref[3]).T @ W[:3]
+        n = F / np.linalg.norm(F)
+        tilt = np.array([np.arcsin(-n[1]), np.arctan2(n[0], n[2])])
+    else:
+        raise TrimError(
+            "hover trim: the thrusters cannot hold the guard even tilted; needed wrench "
+            f"{np.round(W, 4).tolist()} [N, N m], best within limits leaves {np.round(alloc_res, 4).tolist()}"
+        )
+    x3 = np.array(es.guard_bias(q_f[g_rows], np.zeros(6))).ravel() - B_g @ sol.x
+    return HoverTrim(q_f, sol.x, r.xi0, x3, r.mean_hold[u_rows], alloc_res, iterations)
+
+
+def _body_trim(
+    model: Model,
+    q_f: np.ndarray,
+    u_rows: list[int],
+    tol: float,
+    max_iter: int,
+    steps_per_cycle: int,
+    K: np.ndarray | None,
+) -> tuple[np.ndarray, HeldGaitResult, int, np.ndarray | None]:
+    """Newton on Aerobat's pose in the bands with the guard held (module docstring): a
+    finite-difference Jacobian once, then Broyden updates."""
+    nf = q_f.size
+
+    def mean_hold(qf: np.ndarray) -> HeldGaitResult:
+        return held_gait(model, cycles=1, steps_per_cycle=steps_per_cycle, q_f=qf, periodic_start=True)
+
+    q_f = q_f.copy()
+    r = mean_hold(q_f)
+    res = r.mean_hold[u_rows]
+    it = 0
+    while np.max(np.abs(res)) >= tol:
+        it += 1
+        if it > max_iter:
+            raise TrimError(
+                f"hover trim: Newton did not converge in {max_iter} steps; body residual "
+                f"{np.round(res, 6).tolist()} [N, N m] at q_u = {np.round(q_f[u_rows], 4).tolist()} "
+                "(too little rotational stiffness in the bands for the gait's mean moments?)"
+            )
+        if K is None:
+            h = 1e-6  # finite-difference Jacobian of the true residual
+            K = np.column_stack([(mean_hold(q_f + h * np.eye(nf)[k]).mean_hold[u_rows] - res) / h for k in u_rows])
+        step = -np.linalg.solve(K, res)
+        lam = 1.0
+        while True:  # backtracking on the residual norm
+            trial = q_f.copy()
+            trial[u_rows] += lam * step
+            r_trial = mean_hold(trial)
+            if np.linalg.norm(r_trial.mean_hold[u_rows]) < np.linalg.norm(res) or lam < 1e-3:
+                break
+            lam *= 0.5
+        new_res = r_trial.mean_hold[u_rows]
+        dx = lam * step
+        K = K + np.outer(new_res - res - K @ dx, dx) / float(dx @ dx)  # Broyden's update
+        q_f, r, res = trial, r_trial, new_res
+    return q_f, r, it, K
