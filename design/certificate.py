@@ -1,0 +1,172 @@
+"""Independent re-check of an observer certificate, in NumPy (no solver is trusted).
+
+For a channel, gains L and a certificate (P, alpha or lambda, the bound on e_3):
+
+1. eigenvalues of the error dynamics (every vertex) inside the pole region;
+2. the certificate's matrix inequalities re-evaluated with the returned P (the worst
+   S-procedure multipliers recomputed in closed form), their margins reported;
+3. a simulation of the error dynamics driven by the worst-case-like disturbance: G(t) =
+   G_bar sign(h(T - t)) with h the impulse response from G to e_3 (this attains the
+   exact peak at T), with g_3 switching between its vertices and noise at its bound;
+   the simulated peak |e_3| must stay below the certified bound.
+
+A certificate that fails is an error (:class:`SynthesisError`), not a warning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.linalg
+
+from aerobat.design.observer import (
+    C1,
+    E3,
+    Certificate,
+    ChannelSpec,
+    ObserverGains,
+    SynthesisError,
+    closed_loop,
+    discretize,
+    disturbance_box,
+)
+
+
+def recheck(spec: ChannelSpec, gains: ObserverGains, cert: Certificate, tol: float = 1e-6) -> Certificate:
+    """Re-check (module docstring); returns the certificate with ``recheck`` filled in."""
+    if gains.kind == "continuous":
+        found = _recheck_continuous(spec, gains, cert, tol)
+    else:
+        found = _recheck_discrete(spec, gains, cert, tol)
+    return dataclasses.replace(cert, recheck=found)
+
+
+def _recheck_continuous(spec: ChannelSpec, gains: ObserverGains, cert: Certificate, tol: float) -> dict[str, float]:
+    Acl = closed_loop(spec.A, gains.L)
+    ev = np.linalg.eigvals(Acl)
+    out: dict[str, float] = {"max_real_eig": float(ev.real.max()), "max_abs_eig": float(np.abs(ev).max())}
+    if ev.real.max() >= 0:
+        raise SynthesisError(f"re-check: error dynamics unstable, eigenvalues {ev}")
+    P, a = cert.P, cert.alpha
+    if np.linalg.eigvalsh(P)[0] <= 0:
+        raise SynthesisError("re-check: P is not positive definite")
+    # S-procedure: dV + a V - mu1 G^2/Gb^2 - mu2 v^2/vb^2 <= 0; with a = mu1 + mu2 the
+    # best split is found on a grid and the largest eigenvalue of the LMI reported
+    worst_margin = -np.inf
+    for r in cert.vertices:
+        Bw = -r * E3 * spec.G_bar
+        best = np.inf
+        for f in np.linspace(0.0, 1.0, 201) if spec.noise_bound > 0 else (1.0,):
+            mu1, mu2 = f * a, (1 - f) * a
+            blocks = [[Acl.T @ P + P @ Acl + a * P, P @ Bw]]
+            lower = [[Bw.T @ P, -mu1 * np.eye(1)]]
+            if spec.noise_bound > 0:
+                Bv = gains.L.reshape(3, 1) * spec.noise_bound
+                blocks = [[Acl.T @ P + P @ Acl + a * P, P @ Bw, P @ Bv]]
+                lower = [[Bw.T @ P, -mu1 * np.eye(1), np.zeros((1, 1))], [Bv.T @ P, np.zeros((1, 1)), -mu2 * np.eye(1)]]
+            M = np.block(blocks + lower)
+            scale = np.abs(M).max()
+            best = min(best, float(np.linalg.eigvalsh(0.5 * (M + M.T)).max() / scale))
+        worst_margin = max(worst_margin, best)
+    out["lmi_max_eig_relative"] = worst_margin
+    if worst_margin > tol:
+        raise SynthesisError(f"re-check: the ellipsoid inequality fails (largest eigenvalue {worst_margin:.3e} > 0)")
+    bound = float(np.sqrt(np.linalg.inv(P)[2, 2]))
+    out["bound_recomputed"] = bound
+    if abs(bound - cert.bound_e3) > 1e-6 * bound:
+        raise SynthesisError(f"re-check: bound {cert.bound_e3} does not follow from P ({bound})")
+    peak = simulate_worst_case(spec, gains)
+    out["simulated_peak_e3"] = peak
+    if peak > cert.bound_e3 * (1 + 1e-6):
+        raise SynthesisError(f"re-check: simulated |e3| = {peak:.4g} exceeds the certified bound {cert.bound_e3:.4g}")
+    return out
+
+
+def simulate_worst_case(spec: ChannelSpec, gains: ObserverGains, seed: int = 0) -> float:
+    """Peak |e_3| of the continuous error dynamics under G = G_bar sign(h(T - t)), g_3
+    switching between its vertices every 1/(10 decay) s, noise uniform in +-noise_bound."""
+    Acl = closed_loop(spec.A, gains.L)
+    rate = float(np.min(-np.real(np.linalg.eigvals(Acl))))
+    T = 30.0 / rate
+    n = 30000
+    dt = T / n
+    Phi = scipy.linalg.expm(Acl * dt)
+    Gam = np.linalg.solve(Acl, (Phi - np.eye(3)))  # int_0^dt exp(Acl s) ds
+    h = np.empty(n)
+    x = -E3[:, 0].copy()
+    for k in range(n):
+        h[k] = x[2]
+        x = Phi @ x
+    G = spec.G_bar * np.sign(h[::-1])
+    G[G == 0] = spec.G_bar
+    rng = np.random.default_rng(seed)
+    r_lo, r_hi = spec.r_range
+    switch = max(1, int(1 / (10 * spec.decay * dt)))
+    e = np.zeros(3)
+    peak = 0.0
+    for k in range(n):
+        r = r_hi if (k // switch) % 2 == 0 else r_lo
+        v = rng.uniform(-1, 1) * spec.noise_bound
+        u = -E3[:, 0] * r * G[k] + gains.L * v
+        e = Phi @ e + Gam @ u
+        peak = max(peak, abs(e[2]))
+    # the sign-matched input attains the peak with r = r_max throughout: check that too
+    e = np.zeros(3)
+    for k in range(n):
+        e = Phi @ e + Gam @ (-E3[:, 0] * r_hi * G[k])
+    return max(peak, abs(e[2]))
+
+
+def _recheck_discrete(spec: ChannelSpec, gains: ObserverGains, cert: Certificate, tol: float) -> dict[str, float]:
+    assert gains.Ts is not None
+    Phi = discretize(spec.A, gains.Ts)
+    Acl = Phi - np.outer(gains.L, C1[0])
+    ev = np.linalg.eigvals(Acl)
+    out: dict[str, float] = {"max_abs_eig": float(np.abs(ev).max())}
+    if np.abs(ev).max() >= 1:
+        raise SynthesisError(f"re-check: discrete error dynamics unstable, |eig| = {np.abs(ev)}")
+    P, lam = cert.P, cert.alpha
+    box = disturbance_box(spec, gains.Ts)
+    worst = -np.inf
+    for s2 in (1, -1):
+        for s3 in (1, -1):
+            for sv in (1, -1):
+                w = box * np.array([1, s2, s3]) + sv * spec.noise_bound * gains.L
+                M = np.block(
+                    [
+                        [lam * P, np.zeros((3, 1)), Acl.T @ P],
+                        [np.zeros((1, 3)), (1 - lam) * np.eye(1), (P @ w).reshape(1, 3)],
+                        [P @ Acl, (P @ w).reshape(3, 1), P],
+                    ]
+                )
+                worst = max(worst, float(-np.linalg.eigvalsh(0.5 * (M + M.T)).min() / np.abs(M).max()))
+    out["lmi_min_eig_relative"] = -worst
+    if worst > tol:
+        raise SynthesisError(f"re-check: the discrete ellipsoid inequality fails (margin {-worst:.3e})")
+    # simulate with the exact inter-sample disturbance: G bang-bang at a sub-step rate
+    peak = 0.0
+    rng = np.random.default_rng(1)
+    sub = 20
+    Ad = scipy.linalg.expm(spec.A * gains.Ts / sub)
+    e = np.zeros(3)
+    for k in range(20000):
+        r = spec.r_range[1] if (k // 50) % 2 == 0 else spec.r_range[0]
+        s = 1.0 if (k // 7) % 2 == 0 else -1.0
+        # w: the disturbance's effect over the step (sub-stepped, exact for piecewise-constant G)
+        w = np.zeros(3)
+        for _ in range(sub):
+            w = Ad @ w + _int_e3(spec, gains.Ts / sub) * (-r * s * spec.G_bar)
+        v = rng.uniform(-1, 1) * spec.noise_bound
+        e = Acl @ e + w + gains.L * v
+        peak = max(peak, abs(e[2]))
+    out["simulated_peak_e3"] = peak
+    if peak > cert.bound_e3 * (1 + 1e-6):
+        raise SynthesisError(f"re-check: simulated |e3| = {peak:.4g} exceeds the certified bound {cert.bound_e3:.4g}")
+    return out
+
+
+def _int_e3(spec: ChannelSpec, h: float) -> np.ndarray:
+    """int_0^h exp(A s) e_3 ds = (g3 h^3/6, g3 h^2/2, h)."""
+    g = spec.g3_hat
+    return np.array([g * h**3 / 6, g * h**2 / 2, h])

@@ -1,0 +1,469 @@
+"""Extended-state observer gains per channel: Gao's bandwidth ESO and LMI synthesis with
+an attractive-ellipsoid certificate (docs/observer.md).
+
+One guard coordinate j is a channel: x_1 (pose), x_2 (rate), x_3 (generalized
+disturbance). The observer (paper Eq. 17 with its derivatives restored) runs with a
+nominal g_3 = g3_hat and estimates the *scaled* disturbance g3_hat^-1 g_3 x_3, the quantity
+the controller cancels; the true g_3 = r g3_hat with r in [r_min, r_max] then enters the
+disturbance input, not A (vertices (A, E_v = r_v e_3)). With e = xhat - x:
+
+    de/dt = (A - L C) e - E_v G(t),   A = [[0, 1, 0], [0, 0, g3_hat], [0, 0, 0]], C = e_1^T.
+
+Numerics: every LMI is solved in scaled units e = diag(g3_hat Gbar/w^3, g3_hat Gbar/w^2,
+Gbar/w) e~, t = tau / w, where A becomes the unit chain, Gbar becomes 1 and w is the
+channel's reference bandwidth; unscaled, Clarabel returns inaccurate bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg
+
+from aerobat.errors import AerobatError
+
+CHAIN = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+C1 = np.array([[1.0, 0.0, 0.0]])
+E3 = np.array([[0.0], [0.0], [1.0]])
+
+
+class Solver(Enum):
+    CLARABEL = "CLARABEL"
+    SCS = "SCS"
+
+
+class SynthesisError(AerobatError):
+    """An LMI problem is infeasible or its certificate failed its re-check."""
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """One channel's design data (SI units of that coordinate).
+
+    g3_hat: nominal g_3 [1/kg or 1/(kg m^2)]; r_range: (r_min, r_max) of g_3 / g3_hat;
+    G_bar: bound on |dx_3/dt| [N/s or N m/s]; bandwidth: reference w [rad/s] (scaling and
+    default pole region); decay: minimum decay rate sigma [1/s] (alpha-stability);
+    radius: largest |pole| [rad/s]; noise_hinf: bound on the H-infinity gain from
+    measurement noise on x_1 to xhat_3 [N/m or N m/rad] (None: unconstrained).
+    """
+
+    g3_hat: float
+    r_range: tuple[float, float]
+    G_bar: float
+    bandwidth: float
+    decay: float
+    radius: float
+    noise_bound: float = 0.0
+    noise_hinf: float | None = None
+
+    def __post_init__(self) -> None:
+        problems = []
+        if not self.g3_hat > 0:
+            problems.append(f"g3_hat = {self.g3_hat!r}: must be > 0")
+        lo, hi = self.r_range
+        if not 0 < lo <= 1 <= hi:
+            problems.append(f"r_range = {self.r_range!r}: must satisfy 0 < r_min <= 1 <= r_max")
+        if not self.G_bar > 0:
+            problems.append(f"G_bar = {self.G_bar!r}: must be > 0")
+        if not 0 < self.decay < self.radius:
+            problems.append(f"decay = {self.decay!r}, radius = {self.radius!r}: need 0 < decay < radius [1/s]")
+        if not self.bandwidth > 0:
+            problems.append(f"bandwidth = {self.bandwidth!r}: must be > 0 rad/s")
+        if not self.noise_bound >= 0:
+            problems.append(f"noise_bound = {self.noise_bound!r}: must be >= 0 (m or rad)")
+        if self.noise_hinf is not None and not self.noise_hinf > 0:
+            problems.append(f"noise_hinf = {self.noise_hinf!r}: must be > 0 or None")
+        if problems:
+            raise ValueError("; ".join(problems))
+
+    @property
+    def scale(self) -> np.ndarray:
+        w, g, G = self.bandwidth, self.g3_hat, self.G_bar
+        return np.array([g * G / w**3, g * G / w**2, G / w])
+
+    @property
+    def A(self) -> np.ndarray:
+        return np.array([[0.0, 1.0, 0.0], [0.0, 0.0, self.g3_hat], [0.0, 0.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class ObserverGains:
+    """L = [beta_1, beta_2, beta_3] of one channel, continuous ('continuous') or the
+    predictor-form discrete observer at sample time Ts ('discrete')."""
+
+    L: np.ndarray
+    kind: str
+    Ts: float | None = None
+    method: str = "lmi"
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """The attractive invariant ellipsoid {e : e^T P e <= 1} (unscaled units) and what it
+    guarantees: bound_e3 = sqrt((P^-1)_33) on |xhat_3 - r x_3| after transients; alpha the
+    decay rate of the S-procedure (continuous) or lambda (discrete); vertices r_v; solver
+    name and status; recheck: the independent re-check's findings."""
+
+    P: np.ndarray
+    alpha: float
+    bound_e3: float
+    bounds: np.ndarray
+    vertices: tuple[float, ...]
+    solver: str
+    status: str
+    recheck: dict[str, float] = field(default_factory=dict)
+
+
+# --- Gao's bandwidth-parameterised ESO ----------------------------------------------------
+
+
+def gao_gains(omega0: float, g3: float) -> np.ndarray:
+    """beta = (3 w0, 3 w0^2, w0^3 / g3): all three observer poles at -w0 (Gao 2003)."""
+    return np.array([3 * omega0, 3 * omega0**2, omega0**3 / g3])
+
+
+def gao_worst_case(omega0: float, g3: float, G_bar: float) -> np.ndarray:
+    """Exact worst-case |e_1|, |e_2|, |e_3| of Gao's ESO for |G| <= G_bar: the error
+    impulse responses do not change sign, so a constant G attains their L1 norms,
+    the DC gains: (g3 G/w0^3, 3 g3 G/w0^2, 3 G/w0)."""
+    return np.array([g3 * G_bar / omega0**3, 3 * g3 * G_bar / omega0**2, 3 * G_bar / omega0])
+
+
+def gao_noise_gains(omega0: float, g3: float) -> tuple[float, float]:
+    """(H-infinity, H2) gains from noise on x_1 to xhat_3 of Gao's ESO:
+    2 w0^2 / (3 sqrt 3 g3) at w = sqrt 2 w0, and sqrt 3 w0^(5/2) / (4 g3)."""
+    return 2 * omega0**2 / (3 * np.sqrt(3) * g3), np.sqrt(3) * omega0**2.5 / (4 * g3)
+
+
+# --- the error dynamics and their norms (NumPy, independent of the LMIs) ------------------
+
+
+def closed_loop(A: np.ndarray, L: np.ndarray) -> np.ndarray:
+    return A - np.outer(L, C1[0])
+
+
+def discretize(A: np.ndarray, Ts: float) -> np.ndarray:
+    """Phi = exp(A Ts) = I + A Ts + A^2 Ts^2 / 2 exactly (A^3 = 0 for the chain)."""
+    return np.eye(3) + A * Ts + A @ A * Ts**2 / 2
+
+
+def noise_gains(A: np.ndarray, L: np.ndarray) -> tuple[float, float]:
+    """(H-infinity, H2) of e_3^T (sI - A + L C)^-1 L (noise on x_1 to xhat_3), by a
+    dense frequency sweep refined with a bracketing search, and a Lyapunov equation."""
+    Acl = closed_loop(A, L)
+    B = L.reshape(3, 1)
+    Cz = np.array([[0.0, 0.0, 1.0]])
+
+    def mag(w: float) -> float:
+        return float(np.abs(Cz @ np.linalg.solve(1j * w * np.eye(3) - Acl, B))[0, 0])
+
+    ev = np.abs(np.linalg.eigvals(Acl))
+    ws = np.logspace(np.log10(ev.min()) - 3, np.log10(ev.max()) + 3, 4000)
+    mags = np.array([mag(w) for w in ws])
+    k = int(np.argmax(mags))
+    lo, hi = ws[max(k - 1, 0)], ws[min(k + 1, ws.size - 1)]
+    from scipy.optimize import minimize_scalar
+
+    res = minimize_scalar(lambda w: -mag(w), bounds=(lo, hi), method="bounded", options={"xatol": 1e-12 * hi})
+    hinf = max(float(-res.fun), float(mags.max()), mag(0.0))
+    Wc = scipy.linalg.solve_continuous_lyapunov(Acl, -B @ B.T)
+    h2 = float(np.sqrt((Cz @ Wc @ Cz.T)[0, 0]))
+    return hinf, h2
+
+
+def worst_case_peak(A: np.ndarray, L: np.ndarray, G_bar: float, r_max: float = 1.0) -> np.ndarray:
+    """Exact worst-case |e_i| over |G| <= G_bar (all time, from e = 0): G_bar r_max times
+    the L1 norms of the impulse responses from G to e_i (numerical quadrature)."""
+    Acl = closed_loop(A, L)
+    rate = float(np.min(-np.real(np.linalg.eigvals(Acl))))
+    t = np.linspace(0.0, 40.0 / rate, 40001)
+    dt = t[1] - t[0]
+    Phi = scipy.linalg.expm(Acl * dt)
+    x = -E3[:, 0].copy()
+    acc = np.zeros(3)
+    prev = np.abs(x)
+    for _ in range(t.size - 1):
+        x = Phi @ x
+        cur = np.abs(x)
+        acc += 0.5 * (prev + cur) * dt
+        prev = cur
+    return G_bar * r_max * acc
+
+
+# --- LMI synthesis and analysis -----------------------------------------------------------
+
+
+def _solve(prob: cp.Problem, solver: Solver) -> str:
+    try:
+        prob.solve(solver=solver.value)
+    except cp.error.SolverError as exc:
+        return f"solver error: {exc}"
+    return str(prob.status)
+
+
+def _sym(M: cp.Expression) -> cp.Expression:
+    return 0.5 * (M + M.T)
+
+
+def synthesize_continuous(
+    spec: ChannelSpec,
+    solver: Solver = Solver.CLARABEL,
+    alphas: np.ndarray | None = None,
+    eps: float = 1e-7,
+) -> tuple[ObserverGains, Certificate]:
+    """Minimise the certified bound on |e_3| subject to the pole region and noise limit.
+
+    Scaled problem (module docstring): variables P = P^T (3x3), Y = P L~ (3x1); for each
+    vertex r_v, the attractive-ellipsoid LMI
+        [[A~^T P + P A~ - C^T Y^T - Y C + alpha P, r_v P e_3], [r_v e_3^T P, -alpha]] <= 0,
+    alpha-stability  A_cl^T P + P A_cl + 2 sigma~ P <= 0, the disk |lambda| <= rho~
+    [[-rho~ P, P A_cl], [A_cl^T P, -rho~ P]] <= 0, the bounded-real lemma for the noise
+    channel, P >= eps I, and [[gamma, e_3^T], [e_3, P]] >= 0 (gamma >= (P^-1)_33);
+    alpha is a cvxpy Parameter swept by a line search.
+    """
+    w = spec.bandwidth
+    S = spec.scale
+    P = cp.Variable((3, 3), symmetric=True)
+    Y = cp.Variable((3, 1))
+    gamma = cp.Variable()
+    alpha = cp.Parameter(nonneg=True)
+    sig, rho = spec.decay / w, spec.radius / w
+    PAcl = P @ CHAIN - Y @ C1
+    M = PAcl + PAcl.T
+    cons = [P >> eps * np.eye(3), cp.bmat([[cp.reshape(gamma, (1, 1), order="F"), E3.T], [E3, P]]) >> 0]
+    cons.append(M + 2 * sig * P << 0)
+    cons.append(_sym(cp.bmat([[-rho * P, PAcl], [PAcl.T, -rho * P]])) << 0)
+    v_s = spec.noise_bound / S[0]  # noise amplitude in scaled units
+    mu = cp.Variable(2, nonneg=True)
+    cons.append(mu[0] + mu[1] <= alpha)
+    for r in sorted(set(spec.r_range)):
+        cons.append(_ellipsoid_lmi(M, P, Y, r, alpha, mu, v_s) << 0)
+    if spec.noise_hinf is not None:
+        # noise v on x_1 enters e~ through L~ / S_1-scaled units; output e~_3 S_3 -> xhat_3
+        g_noise = spec.noise_hinf * S[0] / S[2]
+        Cz = E3.T
+        cons.append(
+            _sym(
+                cp.bmat(
+                    [
+                        [M, Y, Cz.T],
+                        [Y.T, -(g_noise**2) * np.ones((1, 1)), np.zeros((1, 1))],
+                        [Cz, np.zeros((1, 1)), -np.ones((1, 1))],
+                    ]
+                )
+            )
+            << 0
+        )
+    prob = cp.Problem(cp.Minimize(gamma), cons)
+    alphas = np.geomspace(1e-3, 2 * rho, 25) if alphas is None else alphas
+    best: tuple[float, float, np.ndarray, np.ndarray, str] | None = None
+    statuses = []
+    for a in alphas:
+        alpha.value = float(a)
+        status = _solve(prob, solver)
+        statuses.append(status)
+        if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
+            if best is None or gamma.value < best[0]:
+                best = (float(gamma.value), float(a), np.array(P.value), np.array(Y.value), status)
+    if best is None:
+        raise SynthesisError(_diagnose(spec, statuses))
+    _, _, Pv, Yv, status = best
+    L_scaled = np.linalg.solve(Pv, Yv).ravel()
+    L = L_scaled * w * S / S[0]  # unscale: L_i = L~_i w S_i / S_1
+    gains = ObserverGains(L, "continuous")
+    cert = analyze_continuous(spec, gains, solver=solver)
+    return gains, cert
+
+
+def analyze_continuous(
+    spec: ChannelSpec, gains: ObserverGains, solver: Solver = Solver.CLARABEL, alphas: np.ndarray | None = None
+) -> Certificate:
+    """The tightest attractive ellipsoid for *given* gains (P only), per-component bounds.
+
+    ``alphas``: decay rates to try [1/s] (default: 40 from 1e-3 to 1.99 times the slowest
+    error pole's rate, below the boundary alpha < 2 min(-Re eig) of the LMI)."""
+    w = spec.bandwidth
+    S = spec.scale
+    Lt = (gains.L * S[0] / (w * S)).reshape(3, 1)
+    Acl = CHAIN - Lt @ C1
+    rate = float(np.min(-np.real(np.linalg.eigvals(Acl))))
+    if not rate > 0:
+        raise SynthesisError(
+            f"gains {gains.L.tolist()}: error dynamics not stable (eigenvalues {np.linalg.eigvals(Acl)})"
+        )
+    P = cp.Variable((3, 3), symmetric=True)
+    gamma = cp.Variable()
+    alpha = cp.Parameter(nonneg=True)
+    M = P @ Acl + Acl.T @ P
+    cons = [P >> 1e-9 * np.eye(3), cp.bmat([[cp.reshape(gamma, (1, 1), order="F"), E3.T], [E3, P]]) >> 0]
+    v_s = spec.noise_bound / S[0]
+    mu = cp.Variable(2, nonneg=True)
+    cons.append(mu[0] + mu[1] <= alpha)
+    for r in sorted(set(spec.r_range)):
+        cons.append(_ellipsoid_lmi(M, P, P @ Lt, r, alpha, mu, v_s) << 0)
+    prob = cp.Problem(cp.Minimize(gamma), cons)
+    alphas = np.geomspace(1e-3 * rate, 1.99 * rate, 40) if alphas is None else np.asarray(alphas) / w
+    best = None
+    for a in alphas:
+        alpha.value = float(a)
+        status = _solve(prob, solver)
+        if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
+            if best is None or gamma.value < best[0]:
+                best = (float(gamma.value), float(a), np.array(P.value), status)
+    if best is None:
+        raise SynthesisError("analysis LMI infeasible for every decay rate tried")
+    _, a_best, Pt, status = best
+    # unscale: e = S e~, e~^T Pt e~ <= 1  <=>  e^T (S^-1 Pt S^-1) e <= 1; alpha~ = alpha / w
+    Sinv = np.diag(1.0 / S)
+    P_unscaled = Sinv @ Pt @ Sinv
+    Pinv = np.linalg.inv(P_unscaled)
+    bounds = np.sqrt(np.diag(Pinv))
+    return Certificate(
+        P_unscaled, a_best * w, float(bounds[2]), bounds, tuple(sorted(set(spec.r_range))), solver.value, status
+    )
+
+
+def _ellipsoid_lmi(
+    M: cp.Expression, P: cp.Expression, PL: cp.Expression, r: float, alpha: cp.Parameter, mu: cp.Variable, v_s: float
+) -> cp.Expression:
+    """S-procedure for V = e^T P e with |G~| <= 1 and |v~| <= v_s (scaled units):
+    dV/dt + alpha V - mu_1 G~^2 - mu_2 v~^2 / v_s^2 <= 0 and mu_1 + mu_2 <= alpha make
+    {V <= 1} invariant and attractive. Without noise the v-row is dropped (mu_2 = 0)."""
+    if v_s == 0:
+        return _sym(cp.bmat([[M + alpha * P, r * P @ E3], [r * E3.T @ P, -cp.reshape(mu[0], (1, 1), order="F")]]))
+    z = np.zeros((1, 1))
+    return _sym(
+        cp.bmat(
+            [
+                [M + alpha * P, r * P @ E3, PL],
+                [r * E3.T @ P, -cp.reshape(mu[0], (1, 1), order="F"), z],
+                [PL.T, z, -cp.reshape(mu[1], (1, 1), order="F") / v_s**2],
+            ]
+        )
+    )
+
+
+def _diagnose(spec: ChannelSpec, statuses: list[str]) -> str:
+    """Which constraint makes the synthesis infeasible (drop each in turn)."""
+    parts = [f"observer synthesis infeasible (solver said {sorted(set(statuses))})"]
+    if spec.noise_hinf is not None:
+        relaxed = ChannelSpec(
+            spec.g3_hat, spec.r_range, spec.G_bar, spec.bandwidth, spec.decay, spec.radius, spec.noise_bound, None
+        )
+        try:
+            synthesize_continuous(relaxed)
+            parts.append(
+                f"the noise limit noise_hinf = {spec.noise_hinf:g} binds: without it the problem is feasible; "
+                f"Gao's ESO at w0 = decay {spec.decay:g} 1/s would have noise gain "
+                f"{gao_noise_gains(spec.decay, spec.g3_hat)[0]:.4g}"
+            )
+        except SynthesisError:
+            parts.append("it stays infeasible without the noise limit: the pole region (decay, radius) binds")
+    else:
+        parts.append(f"the pole region binds: decay {spec.decay:g} 1/s within radius {spec.radius:g} rad/s")
+    return "; ".join(parts)
+
+
+def disturbance_box(spec: ChannelSpec, Ts: float) -> np.ndarray:
+    """Per-step disturbance bound (unscaled) of the discrete error: w = int_0^Ts
+    exp(A (Ts - s)) E r G(s) ds lies in the box |w_i| <= r_max G_bar (g3 Ts^3/6, g3 Ts^2/2, Ts)."""
+    g, G, r = spec.g3_hat, spec.G_bar, spec.r_range[1]
+    return r * G * np.array([g * Ts**3 / 6, g * Ts**2 / 2, Ts])
+
+
+def synthesize_discrete(
+    spec: ChannelSpec,
+    Ts: float,
+    disk_radius: float = 0.95,
+    solver: Solver = Solver.CLARABEL,
+    lambdas: np.ndarray | None = None,
+) -> tuple[ObserverGains, Certificate]:
+    """Predictor-form observer xhat+ = Phi xhat + Gamma u + L (y - C xhat) at sample time Ts.
+
+    Error e+ = (Phi - L C) e + w + L v with w in :func:`disturbance_box` and |v| <=
+    noise_bound. Scaled (as in the continuous case, T~ = w Ts) with P, Y = P L~:
+    for every vertex w_j of the box and v = +-v_s, the S-procedure LMI
+        [[lambda P, 0, A_cl^T P], [0, 1 - lambda, (P w_j + Y v)^T], [P A_cl, P w_j + Y v, P]] >= 0,
+    the disk |eig| <= disk_radius, and min gamma >= (P^-1)_33; lambda by line search.
+    """
+    if not 0 < disk_radius < 1:
+        raise ValueError(f"disk_radius = {disk_radius!r}: must be in (0, 1)")
+    if not Ts > 0:
+        raise ValueError(f"Ts = {Ts!r}: must be > 0 s")
+    w = spec.bandwidth
+    S = spec.scale
+    Phi = discretize(CHAIN, w * Ts)
+    box = disturbance_box(spec, Ts) / S
+    v_s = spec.noise_bound / S[0]
+    P = cp.Variable((3, 3), symmetric=True)
+    Y = cp.Variable((3, 1))
+    gamma = cp.Variable()
+    lam = cp.Parameter(nonneg=True)
+    PAcl = P @ Phi - Y @ C1
+    cons = [P >> 1e-9 * np.eye(3), cp.bmat([[cp.reshape(gamma, (1, 1), order="F"), E3.T], [E3, P]]) >> 0]
+    cons.append(_sym(cp.bmat([[-disk_radius * P, PAcl], [PAcl.T, -disk_radius * P]])) << 0)
+    z31, z13 = np.zeros((3, 1)), np.zeros((1, 3))
+    for s2 in (1, -1):
+        for s3 in (1, -1):
+            wj = (box * np.array([1, s2, s3])).reshape(3, 1)
+            for sv in (1, -1) if v_s > 0 else (0,):
+                col = P @ wj + sv * v_s * Y
+                cons.append(
+                    _sym(
+                        cp.bmat(
+                            [
+                                [lam * P, z31, PAcl.T],
+                                [z13, cp.reshape(1 - lam, (1, 1), order="F"), col.T],
+                                [PAcl, col, P],
+                            ]
+                        )
+                    )
+                    >> 0
+                )
+    prob = cp.Problem(cp.Minimize(gamma), cons)
+    lambdas = np.linspace(0.02, 0.995, 40) if lambdas is None else lambdas
+    best = None
+    statuses = []
+    for lv in lambdas:
+        lam.value = float(lv)
+        status = _solve(prob, solver)
+        statuses.append(status)
+        if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
+            if best is None or gamma.value < best[0]:
+                best = (float(gamma.value), float(lv), np.array(P.value), np.array(Y.value), status)
+    if best is None:
+        raise SynthesisError(
+            f"discrete observer synthesis infeasible at Ts = {Ts:g} s (solver said {sorted(set(statuses))}); "
+            f"the disk |z| <= {disk_radius:g} or the sample time binds"
+        )
+    _, l_best, Pt, Yt, status = best
+    L_scaled = np.linalg.solve(Pt, Yt).ravel()
+    L = S * L_scaled / S[0]
+    Sinv = np.diag(1.0 / S)
+    P_un = Sinv @ Pt @ Sinv
+    bounds = np.sqrt(np.diag(np.linalg.inv(P_un)))
+    cert = Certificate(P_un, l_best, float(bounds[2]), bounds, tuple(sorted(set(spec.r_range))), solver.value, status)
+    return ObserverGains(L, "discrete", Ts), cert
+
+
+def decay_lmi_feasible(Acl: np.ndarray, alpha: float, solver: Solver = Solver.CLARABEL) -> bool:
+    """Is there P >= I with Acl^T P + P Acl + alpha P <= -I? (alpha-stability LMI; its
+    feasibility boundary is alpha = 2 min(-Re eig(Acl)), Chilali & Gahinet 1996)."""
+    n = Acl.shape[0]
+    P = cp.Variable((n, n), symmetric=True)
+    prob = cp.Problem(cp.Minimize(0), [P >> np.eye(n), _sym(Acl.T @ P + P @ Acl + alpha * P) << -np.eye(n)])
+    return _solve(prob, solver) == "optimal"
+
+
+def lmi_decay_rate(Acl: np.ndarray, rtol: float = 1e-4, solver: Solver = Solver.CLARABEL) -> float:
+    """Largest alpha for which :func:`decay_lmi_feasible` holds, by bisection."""
+    lo, hi = 0.0, 1.0
+    while decay_lmi_feasible(Acl, hi, solver):
+        lo, hi = hi, 2 * hi
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if decay_lmi_feasible(Acl, mid, solver) else (lo, mid)
+    return 0.5 * (lo + hi)
