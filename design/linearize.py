@@ -52,8 +52,8 @@ def linearize_plant(model: Model, trim: HoverTrim, n_phases: int = 100) -> contr
         np.tile(trim.q_f[:, None], n_phases), np.zeros((nf, n_phases)), np.tile(trim.u[:, None], n_phases), ts[None, :]
     )
     n = 2 * nf
-    A = np.array(A_all).reshape(n, n_phases, n, order="F").mean(axis=1)
-    B = np.array(B_all).reshape(n, n_phases, nu, order="F").mean(axis=1)
+    A = np.array(A_all).reshape(n, n_phases, n).mean(axis=1)
+    B = np.array(B_all).reshape(n, n_phases, nu).mean(axis=1)
     C = np.zeros((len(co.GUARD), n))
     for k, i in enumerate(co.GUARD):
         C[k, co.FREE.index(i)] = 1.0

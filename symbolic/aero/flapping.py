@@ -34,6 +34,7 @@ class HeldGaitResult:
     weight: float
     cycle_means_hold: np.ndarray  # (cycles x 12) mean holding force on the free coordinates [N, N m]
     xi0: np.ndarray  # aerodynamic states at t = 0 (the periodic orbit's, with periodic_start)
+    hold: np.ndarray  # (n x 12) the holding force's time series [N, N m]
 
     @property
     def mean_F(self) -> np.ndarray:
@@ -97,6 +98,7 @@ def held_gait(
         cfg.aerobat_mass * cfg.environment.gravity,
         means[:, 6:],
         xi_start,
+        fm_all[:, 6:],
     )
 
 

@@ -1,0 +1,231 @@
+"""Bounds for the observer design: ||G(t)|| = ||dx_3/dt|| during hovering and the ranges
+of g_3 over a hover envelope, written to ``bounds.json`` with how each was obtained.
+
+G(t). The guard is held at the hover trim (its coordinates fixed), Aerobat moves in its
+bands under gravity, the wings' inertia and the unsteady aerodynamics; the generalized
+force it exerts on the guard's coordinates is, from the guard rows of the 14-DoF equations,
+
+    x_3 = [Q_aero - D ddq - H]_g + M_G ddq_g + h_G     (ddq_g = 0, dq_g = 0 here),
+
+and G = dx_3/dt by central differences of the simulated x_3 (fixed-step RK4 at 400 steps
+per gait cycle, after the start-up transient). This is repeated over the gait's frequency
+range; per channel the peak and the 99th percentile are reported, and the design uses the
+peak times a stated margin. (The closed-loop identification of the paper's Results needs
+the controller; it is the next step, see the issue notes.)
+
+g_3. g_3(x_1) = M_G(x_1)^-1 depends on the guard's roll and pitch through the Euler-rate
+map; it is sampled densely over |roll|, |pitch| <= the envelope, its diagonal ranges and
+its largest off-diagonal ratios recorded, and widened by the stated inertia uncertainty.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from enum import Enum
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from aerobat.design.extended_state import ExtendedStateModel
+from aerobat.design.trim import HoverTrim
+from aerobat.errors import AerobatError
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.aero.flapping import held_gait
+from aerobat.symbolic.model import Model
+from aerobat.symbolic.plant import full_coordinates
+
+
+@dataclass(frozen=True)
+class DisturbanceBound:
+    """Per-channel peak and 99th percentile of |G| [N/s, N m/s], the norm's peak, and how."""
+
+    frequencies: list[float]
+    peak: list[float]
+    p99: list[float]
+    norm_peak: float
+    method: str
+
+
+@dataclass(frozen=True)
+class G3Range:
+    """g_3 over the envelope: nominal diagonal at the trim, per-channel r = g3_jj / g3_hat
+    range, the largest |g3_jk| / g3_jj (k != j), and how."""
+
+    nominal: list[float]
+    r_min: list[float]
+    r_max: list[float]
+    coupling: list[float]
+    method: str
+
+
+def held_guard_disturbance(
+    model: Model, trim: HoverTrim, frequency: float, cycles: int = 6, steps_per_cycle: int = 400
+) -> tuple[np.ndarray, np.ndarray]:
+    """(t, x_3(t)) with the guard held at the trim and Aerobat free in its bands."""
+    gmodel = model.gait.with_frequency(frequency)
+    nu_b, nf = len(co.BODY), len(co.FREE)
+    n_xi = model["aero"].size_in(2)[0]
+    g_rows = [co.FREE.index(i) for i in co.GUARD]
+    u_rows = [co.FREE.index(i) for i in co.BODY]
+    qu, dqu, xi, t = ca.SX.sym("q_u", nu_b), ca.SX.sym("dq_u", nu_b), ca.SX.sym("xi", n_xi), ca.SX.sym("t")
+    a, da, dda = gmodel.symbolic(t)
+    qf = ca.DM(trim.q_f)
+    x = ca.SX.zeros(2 * nf)
+    for k in range(nf):
+        x[k] = qf[k]
+    for k, r in enumerate(u_rows):
+        x[r], x[nf + r] = qu[k], dqu[k]
+    q, dq = full_coordinates(x, (a, da, dda))
+    D, H = model.mass_matrix(q), model.bias_forces(q, dq)
+    dxi, Q = model["aero"](q, dq, xi)[0:2]
+    U, A_ = co.BODY, co.WINGS
+    ddq_u = ca.solve(D[U, U], -D[U, A_] @ dda - H[U] + Q[U])
+    ddq = ca.SX.zeros(co.NQ)
+    for k, i in enumerate(U):
+        ddq[i] = ddq_u[k]
+    for k, i in enumerate(A_):
+        ddq[i] = dda[k]
+    x3 = (Q - D @ ddq - H)[co.GUARD]  # + M_G ddq_g + h_G with ddq_g = 0, dq_g = 0:
+    state = ca.vertcat(qu, dqu, xi)
+    rhs = ca.vertcat(dqu, ddq_u, dxi)
+    f = ca.Function("held_guard", [state, t], [rhs, x3])
+    h = 1.0 / (frequency * steps_per_cycle)
+    k1, x3k = f(state, t)
+    k2 = f(state + h / 2 * k1, t + h / 2)[0]
+    k3 = f(state + h / 2 * k2, t + h / 2)[0]
+    k4 = f(state + h * k3, t + h)[0]
+    step = ca.Function("step", [state, t], [state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + h, x3k])
+    run = step.mapaccum("run", cycles * steps_per_cycle, [0, 1], [0, 1])
+    s0 = np.concatenate([trim.q_f[u_rows], np.zeros(nu_b), trim.xi0])
+    _, ts, X3 = run(s0, 0.0)
+    h_G = np.array(model_guard_bias(model, trim.q_f[g_rows])).ravel()
+    tt = np.concatenate([[0.0], np.array(ts).ravel()[:-1]])
+    return tt, np.array(X3).T + h_G
+
+
+def model_guard_bias(model: Model, x1: np.ndarray) -> Any:
+    from aerobat.design.extended_state import extended_state_model
+
+    return extended_state_model(model).guard_bias(x1, np.zeros(len(co.GUARD)))
+
+
+class BoundsError(AerobatError):
+    """A bound could not be identified (e.g. the simulation diverged)."""
+
+
+class DisturbanceMethod(Enum):
+    """HELD_BODY: guard and Aerobat held at the trim, the wings flapping (x_3 from the
+    guard rows of the holding force; always well defined). FREE_BODY: guard held, Aerobat
+    free in its bands (what the paper's Results describe; diverges when the model is
+    unstable)."""
+
+    HELD_BODY = "held_body"
+    FREE_BODY = "free_body"
+
+
+def held_body_disturbance(model: Model, trim: HoverTrim, frequency: float) -> tuple[np.ndarray, np.ndarray]:
+    """(t, x_3(t)) over one cycle of the periodic orbit, guard and Aerobat held at the trim:
+    x_3 = h_G(x_1, 0) - hold_g(t), the guard rows of the holding force."""
+    import dataclasses
+
+    m = dataclasses.replace(model, gait=model.gait.with_frequency(frequency))
+    # the saved gait Function has the model's frequency baked in: rebuild it for this one
+    t_sym = ca.SX.sym("t")
+    a, da, dda = m.gait.symbolic(t_sym)
+    fns = dict(model.functions)
+    fns["gait"] = ca.Function("gait", [t_sym], [a, da, dda], ["t"], ["a", "da", "dda"])
+    m = dataclasses.replace(m, functions=fns)
+    r = held_gait(m, cycles=1, steps_per_cycle=400, q_f=trim.q_f, periodic_start=True)
+    g_rows = [co.FREE.index(i) for i in co.GUARD]
+    h_G = np.array(model_guard_bias(model, trim.q_f[g_rows])).ravel()
+    return r.t, h_G - r.hold[:, g_rows]
+
+
+def disturbance_bound(
+    model: Model,
+    trim: HoverTrim,
+    frequencies: list[float] | None = None,
+    method: DisturbanceMethod = DisturbanceMethod.HELD_BODY,
+    cycles: int = 6,
+    settle_cycles: int = 2,
+) -> DisturbanceBound:
+    """|G| per channel over the gait's frequency range (module docstring)."""
+    f0 = model.gait.frequency
+    freqs = frequencies or [0.9 * f0, f0, 1.1 * f0]
+    peaks, p99s, norms = [], [], []
+    for f in freqs:
+        if method is DisturbanceMethod.HELD_BODY:
+            t, x3 = held_body_disturbance(model, trim, f)
+            # periodic: difference across the cycle boundary too
+            x3p = np.vstack([x3[-1:], x3, x3[:1]])
+            G = (x3p[2:] - x3p[:-2]) / (2 * (t[1] - t[0]))
+        else:
+            t, x3 = held_guard_disturbance(model, trim, f, cycles=cycles)
+            if not np.all(np.isfinite(x3)):
+                k = int(np.argmax(~np.isfinite(x3).all(axis=1)))
+                raise BoundsError(
+                    f"free-body identification diverged at t = {t[k]:.3f} s ({f:g} Hz): Aerobat's motion in its "
+                    "bands is unstable in this model (try method held_body, the quasi_steady aerodynamics, or "
+                    "band damping)"
+                )
+            keep = t >= settle_cycles / f
+            G = np.gradient(x3, t, axis=0)[keep]
+        peaks.append(np.abs(G).max(axis=0))
+        p99s.append(np.percentile(np.abs(G), 99, axis=0))
+        norms.append(float(np.linalg.norm(G, axis=1).max()))
+    return DisturbanceBound(
+        [float(f) for f in freqs],
+        np.max(peaks, axis=0).tolist(),
+        np.max(p99s, axis=0).tolist(),
+        float(max(norms)),
+        (
+            "guard and Aerobat held at the hover trim, periodic orbit, 400 steps per cycle"
+            if method is DisturbanceMethod.HELD_BODY
+            else f"guard held at the hover trim, Aerobat free in its bands, RK4 at 400 steps per cycle over "
+            f"{cycles} cycles per frequency (first {settle_cycles} discarded)"
+        )
+        + f"; G by central differences of x_3; frequencies {[round(f, 3) for f in freqs]} Hz",
+    )
+
+
+def g3_range(
+    es: ExtendedStateModel, trim: HoverTrim, tilt: float = 0.3, inertia_uncertainty: float = 0.1, n: int = 41
+) -> G3Range:
+    """Ranges of g_3 over |roll|, |pitch| <= tilt [rad] (module docstring)."""
+    g_rows = [co.FREE.index(i) for i in co.GUARD]
+    x1_trim = trim.q_f[g_rows]
+    nominal = np.diag(np.array(es.g3(x1_trim)))
+    grid = np.linspace(-tilt, tilt, n)
+    R = np.array(np.meshgrid(grid, grid)).reshape(2, -1)
+    X1 = np.zeros((6, R.shape[1]))
+    X1[3], X1[4], X1[5] = R[0], R[1], x1_trim[5]
+    G3 = np.array(es.g3.map(R.shape[1])(X1)).reshape(6, R.shape[1], 6)  # [i, sample, j]
+    diag = np.stack([G3[j, :, j] for j in range(6)])
+    r_min = diag.min(axis=1) / nominal / (1 + inertia_uncertainty)
+    r_max = diag.max(axis=1) / nominal * (1 + inertia_uncertainty)
+    coupling = [float(np.max(np.abs(np.delete(G3[j], j, axis=1)).max(axis=1) / diag[j])) for j in range(6)]
+    return G3Range(
+        nominal.tolist(),
+        np.minimum(r_min, 1.0).tolist(),
+        np.maximum(r_max, 1.0).tolist(),
+        coupling,
+        f"dense sampling, {n} x {n} grid of |roll|, |pitch| <= {tilt} rad at the trim yaw, widened by "
+        f"+-{inertia_uncertainty:.0%} mass/inertia uncertainty",
+    )
+
+
+def bounds_json(G: DisturbanceBound, g3: G3Range, trim: HoverTrim, margin: float) -> dict[str, Any]:
+    """The content of ``bounds.json``."""
+    return {
+        "schema_version": 1,
+        "channels": [co.NAMES[i] for i in co.GUARD],
+        "G": asdict(G) | {"margin": margin, "design_G_bar": (np.array(G.peak) * margin).tolist()},
+        "g3": asdict(g3),
+        "trim": {
+            "q_f": trim.q_f.tolist(),
+            "u": trim.u.tolist(),
+            "x3": trim.x3.tolist(),
+            "xi0": trim.xi0.tolist(),
+        },
+    }

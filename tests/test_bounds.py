@@ -1,0 +1,73 @@
+"""Bounds for the observer design (DESIGN.md §5)."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+from aerobat.design.bounds import (
+    BoundsError,
+    DisturbanceMethod,
+    bounds_json,
+    disturbance_bound,
+    g3_range,
+    held_body_disturbance,
+)
+from aerobat.design.extended_state import extended_state_model
+from aerobat.design.trim import hover_trim
+from aerobat.symbolic.model import derive
+
+
+@pytest.fixture(scope="module")
+def setup(paper_model):
+    es = extended_state_model(paper_model)
+    return es, hover_trim(paper_model, es)
+
+
+def test_g3_range_over_the_envelope(paper_config, setup) -> None:
+    es, trim = setup
+    g = g3_range(es, trim, tilt=0.3, inertia_uncertainty=0.1)
+    # translation: g3 = 1/m_G whatever the attitude; the range is the stated +-10 % alone
+    assert np.allclose(g.nominal[:3], 1 / paper_config.guard.mass)
+    assert np.allclose(g.r_min[:3], 1 / 1.1) and np.allclose(g.r_max[:3], 1.1)
+    assert np.allclose(g.coupling[:3], 0.0)
+    # rotation: the Euler-rate map couples the axes once tilted
+    assert all(c > 0 for c in g.coupling[3:])
+    assert all(lo <= 1 <= hi for lo, hi in zip(g.r_min, g.r_max, strict=True))
+
+
+def test_held_body_disturbance_is_periodic_and_matches_the_trim(paper_model, setup) -> None:
+    _, trim = setup
+    _, x3 = held_body_disturbance(paper_model, trim, paper_model.gait.frequency)
+    # its cycle mean is the trim's mean disturbance (same periodic orbit, same holding force)
+    assert np.allclose(x3.mean(axis=0), trim.x3, atol=2e-3)
+    G = disturbance_bound(paper_model, trim, frequencies=[paper_model.gait.frequency])
+    assert all(p99 <= pk for p99, pk in zip(G.p99, G.peak, strict=True))
+    # left-right symmetric gait: no lateral force, no roll or yaw moment on the guard
+    assert G.peak[1] < 1e-6 * G.peak[0] and G.peak[3] < 1e-6 * G.peak[0]
+    data = bounds_json(G, g3_range(*setup), trim, margin=1.2)
+    assert data["G"]["design_G_bar"][0] == pytest.approx(1.2 * G.peak[0])
+
+
+def test_free_body_divergence_is_reported_not_returned(paper_model, setup) -> None:
+    """With the attached-flow lifting line Aerobat's free motion in its bands is unstable
+    (docs/aerodynamics.md); the identification says so instead of returning NaN bounds."""
+    _, trim = setup
+    with pytest.raises(BoundsError, match="diverged"):
+        disturbance_bound(
+            paper_model, trim, frequencies=[paper_model.gait.frequency], method=DisturbanceMethod.FREE_BODY, cycles=8
+        )
+
+
+def test_free_body_bound_with_quasi_steady_aerodynamics(paper_config, setup) -> None:
+    cfg = dataclasses.replace(paper_config, aero=dataclasses.replace(paper_config.aero, model="quasi_steady"))
+    m = derive(cfg)
+    _, trim = setup
+    trim = dataclasses.replace(trim, xi0=np.zeros(0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        G = disturbance_bound(m, trim, frequencies=[cfg.gait.frequency], method=DisturbanceMethod.FREE_BODY)
+    assert np.all(np.isfinite(G.peak)) and G.norm_peak > 0
