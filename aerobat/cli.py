@@ -52,10 +52,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="do not print the model summary")
 
     p = sub.add_parser(
+        "bounds",
+        help="hover trim, |G| and g3 ranges from a saved model -> OUT/bounds.json",
+        description="Find the hover trim, identify |G(t)| = |dx3/dt| over the gait's frequency range and sample "
+        "g3 over the hover envelope; write OUT/bounds.json (atomically) with how each number was obtained.",
+    )
+    p.add_argument("--model", type=Path, required=True, metavar="DIR", help="build folder or model folder")
+    p.add_argument("--spec", type=Path, metavar="FILE", help="design spec TOML (defaults: aerobat.design.pipeline)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="build folder")
+
+    p = sub.add_parser(
+        "design",
+        help="LMI observer gains with re-checked certificates -> OUT/design.json",
+        description="Synthesise the extended-state observer per guard coordinate (continuous and discrete at the "
+        "spec's sample time) with attractive-ellipsoid certificates, re-check each independently, compare with "
+        "Gao's bandwidth ESO at equal noise gain; write OUT/design.json.",
+    )
+    p.add_argument("--bounds", type=Path, required=True, metavar="FILE", help="bounds.json from `aerobat bounds`")
+    p.add_argument("--spec", type=Path, metavar="FILE", help="design spec TOML")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="build folder")
+
+    p = sub.add_parser(
         "demo",
         help="run the whole pipeline on the default preset into ./build",
         description="Run every implemented stage on a preset (default: paper) into OUT (default ./build). "
-        "Stages so far: derive (with the aerodynamic plant) and the gait's cycle-mean force.",
+        "Stages so far: derive (with the aerodynamic plant), the gait's cycle-mean force, bounds, observer design.",
     )
     _add_config_args(p)
     p.add_argument("--out", type=Path, default=Path("build"), metavar="DIR", help="build folder (default ./build)")
@@ -87,6 +108,62 @@ def _derive(args: argparse.Namespace, quiet: bool) -> Model:
     return model
 
 
+def _read_json(path: Path, what: str) -> dict:
+    import json
+
+    if not path.is_file():
+        raise ArtefactError(f"{path}: no such file; run `aerobat {what}` first")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ArtefactError(f"{path}: corrupt JSON ({exc})") from exc
+    if not isinstance(data, dict) or data.get("schema_version") != 1:
+        raise ArtefactError(f"{path}: not a {what} file this toolbox reads (schema_version 1)")
+    return data
+
+
+def _bounds(model: Model, spec_file: Path | None, out: Path) -> dict:
+    from aerobat.design.pipeline import DesignSpec, run_bounds
+    from aerobat.io import write_json
+
+    spec = DesignSpec.load(spec_file)
+    b = run_bounds(model, spec)
+    write_json(out / "bounds.json", b)
+    G = b["G"]
+    print(f"trim thrusts {[round(x, 4) for x in b['trim']['u']]} N; guard pitch {b['trim']['q_f'][4]:+.4f} rad")
+    print(f"|G| peak per channel {[round(x, 3) for x in G['peak']]} ({G['method']})")
+    print(f"wrote {out / 'bounds.json'}")
+    return b
+
+
+def _design(bounds: dict, spec_file: Path | None, out: Path) -> dict:
+    from aerobat.design.pipeline import DesignSpec, design_table, run_design
+    from aerobat.io import write_json
+
+    spec = DesignSpec.load(spec_file)
+    d = run_design(bounds, spec)
+    write_json(out / "design.json", d)
+    print(
+        f"observer at Ts = {spec.sample_time:g} s; certificates re-checked (NumPy eigenvalues, LMI margins, "
+        "worst-case simulation); Gao's ESO at equal noise gain for comparison"
+    )
+    print(design_table(d))
+    print(f"wrote {out / 'design.json'}")
+    return d
+
+
+def _cmd_bounds(args: argparse.Namespace) -> int:
+    from aerobat.symbolic.model import load_model
+
+    _bounds(load_model(args.model), args.spec, args.out)
+    return EXIT_OK
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    _design(_read_json(args.bounds, "bounds"), args.spec, args.out)
+    return EXIT_OK
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from aerobat.summary import aero_summary
 
@@ -95,6 +172,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     model = _derive(args, quiet=False)
     print("== aerodynamics")
     print(aero_summary(model))
+    print("== bounds")
+    b = _bounds(model, None, args.out)
+    print("== design")
+    _design(b, None, args.out)
     return EXIT_OK
 
 
@@ -107,6 +188,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "derive":
             _derive(args, args.quiet)
             return EXIT_OK
+        if args.command == "bounds":
+            return _cmd_bounds(args)
+        if args.command == "design":
+            return _cmd_design(args)
         if args.command == "demo":
             return _cmd_demo(args)
     except ConfigError as exc:

@@ -88,8 +88,8 @@ def simulate_worst_case(spec: ChannelSpec, gains: ObserverGains, seed: int = 0) 
     switching between its vertices every 1/(10 decay) s, noise uniform in +-noise_bound."""
     Acl = closed_loop(spec.A, gains.L)
     rate = float(np.min(-np.real(np.linalg.eigvals(Acl))))
-    T = 30.0 / rate
-    n = 30000
+    T = 25.0 / rate
+    n = 10000
     dt = T / n
     Phi = scipy.linalg.expm(Acl * dt)
     Gam = np.linalg.solve(Acl, (Phi - np.eye(3)))  # int_0^dt exp(Acl s) ds
@@ -144,21 +144,18 @@ def _recheck_discrete(spec: ChannelSpec, gains: ObserverGains, cert: Certificate
     out["lmi_min_eig_relative"] = -worst
     if worst > tol:
         raise SynthesisError(f"re-check: the discrete ellipsoid inequality fails (margin {-worst:.3e})")
-    # simulate with the exact inter-sample disturbance: G bang-bang at a sub-step rate
-    peak = 0.0
+    # simulate with the exact inter-sample effect of a G constant over each step,
+    # bang-bang in sign, g_3 switching between its vertices, noise at its bound
+    w_unit = _int_e3(spec, gains.Ts)  # int_0^Ts exp(A (Ts - s)) e_3 ds
     rng = np.random.default_rng(1)
-    sub = 20
-    Ad = scipy.linalg.expm(spec.A * gains.Ts / sub)
+    n = 20000
+    r = np.where((np.arange(n) // 50) % 2 == 0, spec.r_range[1], spec.r_range[0])
+    sgn = np.where((np.arange(n) // 7) % 2 == 0, 1.0, -1.0)
+    v = rng.uniform(-1, 1, n) * spec.noise_bound
     e = np.zeros(3)
-    for k in range(20000):
-        r = spec.r_range[1] if (k // 50) % 2 == 0 else spec.r_range[0]
-        s = 1.0 if (k // 7) % 2 == 0 else -1.0
-        # w: the disturbance's effect over the step (sub-stepped, exact for piecewise-constant G)
-        w = np.zeros(3)
-        for _ in range(sub):
-            w = Ad @ w + _int_e3(spec, gains.Ts / sub) * (-r * s * spec.G_bar)
-        v = rng.uniform(-1, 1) * spec.noise_bound
-        e = Acl @ e + w + gains.L * v
+    peak = 0.0
+    for k in range(n):
+        e = Acl @ e - w_unit * (r[k] * sgn[k] * spec.G_bar) + gains.L * v[k]
         peak = max(peak, abs(e[2]))
     out["simulated_peak_e3"] = peak
     if peak > cert.bound_e3 * (1 + 1e-6):

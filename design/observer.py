@@ -204,6 +204,32 @@ def _solve(prob: cp.Problem, solver: Solver) -> str:
     return str(prob.status)
 
 
+def line_search(f, lo: float, hi: float, n_grid: int = 7, n_refine: int = 8) -> float:
+    """Minimise f over [lo, hi] (log scale): a coarse grid, then golden-section refinement
+    around the best grid point. f returns inf where infeasible; returns the best argument."""
+    grid = np.geomspace(lo, hi, n_grid)
+    vals = [f(x) for x in grid]
+    k = int(np.argmin(vals))
+    if not np.isfinite(vals[k]):
+        return float(grid[k])
+    a = np.log(grid[max(k - 1, 0)])
+    b = np.log(grid[min(k + 1, n_grid - 1)])
+    g = (np.sqrt(5) - 1) / 2
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(np.exp(c)), f(np.exp(d))
+    for _ in range(n_refine):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = f(np.exp(c))
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = f(np.exp(d))
+    cands = [(vals[k], grid[k]), (fc, np.exp(c)), (fd, np.exp(d))]
+    return float(min(cands)[1])
+
+
 def _sym(M: cp.Expression) -> cp.Expression:
     return 0.5 * (M + M.T)
 
@@ -222,7 +248,7 @@ def synthesize_continuous(
     alpha-stability  A_cl^T P + P A_cl + 2 sigma~ P <= 0, the disk |lambda| <= rho~
     [[-rho~ P, P A_cl], [A_cl^T P, -rho~ P]] <= 0, the bounded-real lemma for the noise
     channel, P >= eps I, and [[gamma, e_3^T], [e_3, P]] >= 0 (gamma >= (P^-1)_33);
-    alpha is a cvxpy Parameter swept by a line search.
+    alpha is a cvxpy Parameter (the problem compiles once) chosen by :func:`line_search`.
     """
     w = spec.bandwidth
     S = spec.scale
@@ -258,19 +284,27 @@ def synthesize_continuous(
             << 0
         )
     prob = cp.Problem(cp.Minimize(gamma), cons)
-    alphas = np.geomspace(1e-3, 2 * rho, 25) if alphas is None else alphas
-    best: tuple[float, float, np.ndarray, np.ndarray, str] | None = None
-    statuses = []
-    for a in alphas:
+    statuses: list[str] = []
+    results: dict[float, tuple[float, float, np.ndarray, np.ndarray, str]] = {}
+
+    def objective(a: float) -> float:
         alpha.value = float(a)
         status = _solve(prob, solver)
         statuses.append(status)
         if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
-            if best is None or gamma.value < best[0]:
-                best = (float(gamma.value), float(a), np.array(P.value), np.array(Y.value), status)
+            results[a] = (float(gamma.value), float(a), np.array(P.value), np.array(Y.value), status)
+            return float(gamma.value)
+        return np.inf
+
+    if alphas is None:
+        line_search(objective, 1e-3, 2 * rho)
+    else:
+        for a in alphas:
+            objective(float(a))
+    best = min(results.values(), default=None)
     if best is None:
         raise SynthesisError(_diagnose(spec, statuses))
-    _, _, Pv, Yv, status = best
+    _, _, Pv, Yv, _ = best
     L_scaled = np.linalg.solve(Pv, Yv).ravel()
     L = L_scaled * w * S / S[0]  # unscale: L_i = L~_i w S_i / S_1
     gains = ObserverGains(L, "continuous")
@@ -305,14 +339,22 @@ def analyze_continuous(
     for r in sorted(set(spec.r_range)):
         cons.append(_ellipsoid_lmi(M, P, P @ Lt, r, alpha, mu, v_s) << 0)
     prob = cp.Problem(cp.Minimize(gamma), cons)
-    alphas = np.geomspace(1e-3 * rate, 1.99 * rate, 40) if alphas is None else np.asarray(alphas) / w
-    best = None
-    for a in alphas:
+    results: dict[float, tuple[float, float, np.ndarray, str]] = {}
+
+    def objective(a: float) -> float:
         alpha.value = float(a)
         status = _solve(prob, solver)
         if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
-            if best is None or gamma.value < best[0]:
-                best = (float(gamma.value), float(a), np.array(P.value), status)
+            results[a] = (float(gamma.value), float(a), np.array(P.value), status)
+            return float(gamma.value)
+        return np.inf
+
+    if alphas is None:
+        line_search(objective, 1e-3 * rate, 1.99 * rate)
+    else:
+        for a in np.asarray(alphas) / w:
+            objective(float(a))
+    best = min(results.values(), default=None)
     if best is None:
         raise SynthesisError("analysis LMI infeasible for every decay rate tried")
     _, a_best, Pt, status = best
@@ -424,16 +466,25 @@ def synthesize_discrete(
                     >> 0
                 )
     prob = cp.Problem(cp.Minimize(gamma), cons)
-    lambdas = np.linspace(0.02, 0.995, 40) if lambdas is None else lambdas
-    best = None
-    statuses = []
-    for lv in lambdas:
+    statuses: list[str] = []
+    results: dict[float, tuple[float, float, np.ndarray, np.ndarray, str]] = {}
+
+    def objective(lv: float) -> float:
         lam.value = float(lv)
         status = _solve(prob, solver)
         statuses.append(status)
         if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
-            if best is None or gamma.value < best[0]:
-                best = (float(gamma.value), float(lv), np.array(P.value), np.array(Y.value), status)
+            results[lv] = (float(gamma.value), float(lv), np.array(P.value), np.array(Y.value), status)
+            return float(gamma.value)
+        return np.inf
+
+    if lambdas is None:
+        # lambda close to 1 matters (slow decay per step): search 1 - lambda on a log scale
+        line_search(lambda x: objective(1.0 - x), 1e-3, 0.98)
+    else:
+        for lv in lambdas:
+            objective(float(lv))
+    best = min(results.values(), default=None)
     if best is None:
         raise SynthesisError(
             f"discrete observer synthesis infeasible at Ts = {Ts:g} s (solver said {sorted(set(statuses))}); "

@@ -6,6 +6,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 from aerobat.cli import main
 
 
@@ -33,12 +36,56 @@ def test_derive_writes_model_and_prints_summary(tmp_path: Path, capsys) -> None:
     assert "rank 5" in out and "110.8 g" in out and "guard_roll" in out
 
 
-def test_demo_runs_the_pipeline(tmp_path: Path, capsys) -> None:
-    assert main(["demo", "--out", str(tmp_path / "build")]) == 0
-    out = capsys.readouterr().out
+@pytest.fixture(scope="module")
+def demo_build(tmp_path_factory) -> tuple[Path, str]:
+    import contextlib
+    import io
+
+    out = tmp_path_factory.mktemp("demo") / "build"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["demo", "--out", str(out)]) == 0
+    return out, buf.getvalue()
+
+
+def test_demo_runs_the_pipeline(demo_build) -> None:
+    build, out = demo_build
     assert "hover: weight 1.086 N" in out
     assert "cycle-mean force on Aerobat" in out and "of Aerobat's weight" in out
-    assert (tmp_path / "build" / "model" / "free_dynamics.casadi").is_file()
+    assert (build / "model" / "free_dynamics.casadi").is_file()
+    assert "certified e3" in out and "guard_yaw" in out
+
+
+def test_design_json_carries_rechecked_certificates(demo_build) -> None:
+    import json
+
+    build, _ = demo_build
+    d = json.loads((build / "design.json").read_text())
+    b = json.loads((build / "bounds.json").read_text())
+    assert d["config_hash"] == b["config_hash"]
+    assert [c["channel"] for c in d["observer"]] == b["channels"]
+    for ch in d["observer"]:
+        for kind in ("continuous", "discrete"):
+            cert = ch[kind]["certificate"]
+            assert cert["recheck"]["simulated_peak_e3"] <= cert["bound_e3"]
+            assert len(ch[kind]["L"]) == 3 and np.all(np.linalg.eigvalsh(np.array(cert["P"])) > 0)
+        # continuous poles inside the region of the spec
+        re = [p[0] for p in ch["continuous"]["poles"]]
+        assert max(re) <= -d["spec"]["decay"] * (1 - 1e-6)
+
+
+def test_bounds_and_design_from_files(demo_build, tmp_path: Path, capsys) -> None:
+    build, _ = demo_build
+    assert main(["design", "--bounds", str(build / "bounds.json"), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "design.json").is_file()
+    bad = tmp_path / "spec.toml"
+    bad.write_text("sample_time = -1.0\n")
+    out2 = tmp_path / "other"
+    assert main(["design", "--bounds", str(build / "bounds.json"), "--spec", str(bad), "--out", str(out2)]) == 2
+    assert "sample_time = -1.0: must be in (0, 0.1) s" in capsys.readouterr().err
+    assert not out2.exists()
+    assert main(["design", "--bounds", str(tmp_path / "missing.json"), "--out", str(out2)]) == 1
+    assert "run `aerobat bounds` first" in capsys.readouterr().err
 
 
 def test_unknown_subcommand_exits_nonzero() -> None:

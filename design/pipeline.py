@@ -1,0 +1,228 @@
+"""The bounds and design stages as functions of saved artefacts (DESIGN.md §1).
+
+``run_bounds(model, spec) -> bounds.json content`` and
+``run_design(bounds, spec) -> design.json content``: per guard coordinate (channel), the
+LMI observer in continuous time and at the firmware's sample time, each certificate
+re-checked, and the comparison with Gao's bandwidth ESO at equal noise gain.
+"""
+
+from __future__ import annotations
+
+import tomllib
+import warnings
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aerobat import __version__
+from aerobat.design.bounds import DisturbanceMethod, bounds_json, disturbance_bound, g3_range
+from aerobat.design.certificate import recheck
+from aerobat.design.extended_state import extended_state_model
+from aerobat.design.observer import (
+    ChannelSpec,
+    ObserverGains,
+    analyze_continuous,
+    closed_loop,
+    gao_gains,
+    gao_noise_gains,
+    noise_gains,
+    synthesize_continuous,
+    synthesize_discrete,
+    worst_case_peak,
+)
+from aerobat.design.trim import hover_trim
+from aerobat.errors import ConfigError
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.model import Model
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """What the design must meet (SI). sample_time: firmware control period [s];
+    decay: minimum observer decay rate [1/s]; radius_factor: pole radius as a fraction of
+    1/sample_time (0.2: DESIGN.md §6); disk_radius: discrete poles within |z| <= this;
+    noise_position, noise_attitude: measurement noise amplitudes [m, rad]; G_margin:
+    factor on the identified peak |G|; tilt: hover envelope |roll|, |pitch| [rad];
+    inertia_uncertainty: relative, on the guard's mass and inertia; G_method: 'held_body'
+    or 'free_body' (bounds.py)."""
+
+    sample_time: float = 0.002
+    decay: float = 2.0
+    radius_factor: float = 0.2
+    disk_radius: float = 0.97
+    noise_position: float = 3e-4
+    noise_attitude: float = 0.0035
+    G_margin: float = 1.2
+    tilt: float = 0.3
+    inertia_uncertainty: float = 0.1
+    G_method: str = "held_body"
+
+    def __post_init__(self) -> None:
+        p = []
+        if not 0 < self.sample_time < 0.1:
+            p.append(f"sample_time = {self.sample_time!r}: must be in (0, 0.1) s")
+        if not self.decay > 0:
+            p.append(f"decay = {self.decay!r}: must be > 0 1/s")
+        if not 0 < self.radius_factor <= 1:
+            p.append(f"radius_factor = {self.radius_factor!r}: must be in (0, 1]")
+        elif not self.decay < self.radius_factor / self.sample_time:
+            p.append(
+                f"decay = {self.decay!r}: must be below the pole radius {self.radius_factor / self.sample_time:g} 1/s"
+            )
+        if not 0 < self.disk_radius < 1:
+            p.append(f"disk_radius = {self.disk_radius!r}: must be in (0, 1)")
+        for name in ("noise_position", "noise_attitude", "inertia_uncertainty"):
+            if not getattr(self, name) >= 0:
+                p.append(f"{name} = {getattr(self, name)!r}: must be >= 0")
+        if not self.G_margin >= 1:
+            p.append(f"G_margin = {self.G_margin!r}: must be >= 1")
+        if not 0 < self.tilt < 1.2:
+            p.append(f"tilt = {self.tilt!r}: must be in (0, 1.2) rad")
+        if self.G_method not in ("held_body", "free_body"):
+            p.append(f"G_method = {self.G_method!r}: must be 'held_body' or 'free_body'")
+        if p:
+            raise ConfigError(p)
+
+    @staticmethod
+    def load(path: str | Path | None) -> DesignSpec:
+        """Defaults, overridden by a TOML file's keys (unknown keys rejected)."""
+        if path is None:
+            return DesignSpec()
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError([f"--spec {str(path)!r}: no such file"])
+        try:
+            raw = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError([f"{path}: not valid TOML: {exc}"]) from exc
+        known = {f.name for f in fields(DesignSpec)}
+        bad = [f"{k}: unknown key; valid keys: {', '.join(sorted(known))}" for k in raw if k not in known]
+        if bad:
+            raise ConfigError(bad)
+        return DesignSpec(**raw)
+
+
+def run_bounds(model: Model, spec: DesignSpec) -> dict[str, Any]:
+    """Trim, |G| identification and g_3 ranges: the content of bounds.json."""
+    es = extended_state_model(model)
+    trim = hover_trim(model, es)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        G = disturbance_bound(model, trim, method=DisturbanceMethod(spec.G_method))
+    g3 = g3_range(es, trim, tilt=spec.tilt, inertia_uncertainty=spec.inertia_uncertainty)
+    out = bounds_json(G, g3, trim, spec.G_margin)
+    out["toolbox_version"] = __version__
+    out["config_hash"] = model.config.digest()
+    out["spec"] = asdict(spec)
+    return out
+
+
+def _channel_spec(bounds: dict[str, Any], j: int, spec: DesignSpec) -> ChannelSpec:
+    g3 = bounds["g3"]
+    nominal = g3["nominal"][j]
+    G_peak = bounds["G"]["design_G_bar"]
+    # cross-coupling through off-diagonal g_3 terms (rotation channels) folds into this
+    # channel's disturbance: G_eff = G_j + coupling_j * max_k G_k over the same kind
+    same_kind = G_peak[:3] if j < 3 else G_peak[3:]
+    G_eff = G_peak[j] + g3["coupling"][j] * max(same_kind)
+    # floor: the symmetric gait identifies G = 0 on the lateral, roll and yaw channels; a
+    # design for exactly no disturbance is meaningless, so use 5 % of the same-kind peak
+    G_eff = max(G_eff, 0.05 * max(same_kind), 1e-9)
+    radius = spec.radius_factor / spec.sample_time
+    noise = spec.noise_position if j < 3 else spec.noise_attitude
+    return ChannelSpec(
+        g3_hat=nominal,
+        r_range=(g3["r_min"][j], g3["r_max"][j]),
+        G_bar=G_eff,
+        bandwidth=radius / 2,
+        decay=spec.decay,
+        radius=radius,
+        noise_bound=noise,
+    )
+
+
+def run_design(bounds: dict[str, Any], spec: DesignSpec) -> dict[str, Any]:
+    """Per-channel observer synthesis, re-check and Gao comparison: design.json content."""
+    channels = []
+    for j, name in enumerate(bounds["channels"]):
+        cs = _channel_spec(bounds, j, spec)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            Lc, cc = synthesize_continuous(cs)
+            cc = recheck(cs, Lc, cc)
+            Ld, cd = synthesize_discrete(cs, spec.sample_time, spec.disk_radius)
+            cd = recheck(cs, Ld, cd)
+            hinf, h2 = noise_gains(cs.A, Lc.L)
+            w0 = float(np.sqrt(hinf * 3 * np.sqrt(3) * cs.g3_hat / 2))  # Gao at equal H-inf noise gain
+            gao = ObserverGains(gao_gains(w0, cs.g3_hat), "continuous", method="gao")
+            cg = recheck(cs, gao, analyze_continuous(cs, gao))
+        r_max = cs.r_range[1]
+        channels.append(
+            {
+                "channel": name,
+                "spec": asdict(cs),
+                "continuous": {
+                    "L": Lc.L.tolist(),
+                    "certificate": _cert(cc),
+                    "poles": _poles(closed_loop(cs.A, Lc.L)),
+                    "worst_case_e3": float(worst_case_peak(cs.A, Lc.L, cs.G_bar, r_max)[2]),
+                    "noise_hinf": hinf,
+                    "noise_h2": h2,
+                },
+                "discrete": {"L": Ld.L.tolist(), "Ts": spec.sample_time, "certificate": _cert(cd)},
+                "gao_equal_noise": {
+                    "omega0": w0,
+                    "L": gao.L.tolist(),
+                    "exact_e3": 3 * cs.G_bar * r_max / w0,
+                    "certified_e3": cg.bound_e3,
+                    "noise_hinf": float(gao_noise_gains(w0, cs.g3_hat)[0]),
+                },
+            }
+        )
+    return {
+        "schema_version": 1,
+        "toolbox_version": __version__,
+        "config_hash": bounds["config_hash"],
+        "sample_time": spec.sample_time,
+        "spec": asdict(spec),
+        "observer": channels,
+        "controller": None,  # the Eq. 19 controller is the next part of issue 4
+    }
+
+
+def _cert(c: Any) -> dict[str, Any]:
+    return {
+        "P": c.P.tolist(),
+        "alpha_or_lambda": c.alpha,
+        "bound_e3": c.bound_e3,
+        "bounds": c.bounds.tolist(),
+        "vertices": list(c.vertices),
+        "solver": c.solver,
+        "status": c.status,
+        "recheck": {k: float(v) for k, v in c.recheck.items()},
+    }
+
+
+def _poles(A: np.ndarray) -> list[list[float]]:
+    return [[float(p.real), float(p.imag)] for p in np.linalg.eigvals(A)]
+
+
+def design_table(design: dict[str, Any]) -> str:
+    """The comparison table printed by the CLI."""
+    lines = [
+        f"{'channel':<12} {'certified e3':>13} {'worst e3':>10} {'Gao exact':>10} {'noise Hinf':>11} "
+        f"{'disc. bound':>11} {'recheck':>8}"
+    ]
+    for ch in design["observer"]:
+        c, d, g = ch["continuous"], ch["discrete"], ch["gao_equal_noise"]
+        lines.append(
+            f"{ch['channel']:<12} {c['certificate']['bound_e3']:>13.4g} {c['worst_case_e3']:>10.4g} "
+            f"{g['exact_e3']:>10.4g} {c['noise_hinf']:>11.4g} {d['certificate']['bound_e3']:>11.4g} {'ok':>8}"
+        )
+    return "\n".join(lines)
+
+
+def channel_names() -> list[str]:
+    return [co.NAMES[i] for i in co.GUARD]
