@@ -197,11 +197,25 @@ def worst_case_peak(A: np.ndarray, L: np.ndarray, G_bar: float, r_max: float = 1
 
 
 def _solve(prob: cp.Problem, solver: Solver) -> str:
+    """Solve with ``solver``; if Clarabel fails, fall back to SCS (every answer is
+    re-checked by :mod:`aerobat.design.certificate` anyway, never trusted on its status)."""
     try:
-        prob.solve(solver=solver.value)
+        opts = {"eps": 1e-7, "max_iters": 20000} if solver is Solver.SCS else {}
+        prob.solve(solver=solver.value, **opts)
+        status = str(prob.status)
     except cp.error.SolverError as exc:
-        return f"solver error: {exc}"
-    return str(prob.status)
+        status = f"solver error: {exc}"
+    if solver is Solver.CLARABEL and status not in ("optimal", "optimal_inaccurate", "infeasible"):
+        try:
+            prob.solve(solver=Solver.SCS.value, eps=1e-7, max_iters=20000)
+            return (
+                f"{prob.status} (SCS fallback)"
+                if prob.status not in ("optimal", "optimal_inaccurate")
+                else str(prob.status)
+            )
+        except cp.error.SolverError as exc:
+            return f"solver error: {exc}"
+    return status
 
 
 def line_search(f, lo: float, hi: float, n_grid: int = 7, n_refine: int = 8) -> float:
