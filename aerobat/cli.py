@@ -148,6 +148,11 @@ def _design(bounds: dict, spec_file: Path | None, out: Path) -> dict:
         "worst-case simulation); Gao's ESO at equal noise gain for comparison"
     )
     print(design_table(d))
+    c = d["controller"]
+    print(
+        f"controller ({c['structure']}): Kp {[round(k, 2) for k in c['Kp']]}, Kd {[round(k, 2) for k in c['Kd']]}; "
+        f"closed loop with the observer stable at thrust x{c['thrust_vertices']}"
+    )
     print(f"wrote {out / 'design.json'}")
     return d
 

@@ -46,7 +46,9 @@ class DesignSpec:
     noise_position, noise_attitude: measurement noise amplitudes [m, rad]; G_margin:
     factor on the identified peak |G|; tilt: hover envelope |roll|, |pitch| [rad];
     inertia_uncertainty: relative, on the guard's mass and inertia; G_method: 'held_body'
-    or 'free_body' (bounds.py)."""
+    or 'free_body' (bounds.py); position_bandwidth, attitude_bandwidth: the LQR loops'
+    natural frequencies [rad/s] (q_p = w^4, q_d = 0, r = 1: K_p = w^2, K_d = sqrt 2 w);
+    thrust_uncertainty: relative thrust-coefficient error the closed loop must tolerate."""
 
     sample_time: float = 0.002
     decay: float = 2.0
@@ -58,6 +60,9 @@ class DesignSpec:
     tilt: float = 0.3
     inertia_uncertainty: float = 0.1
     G_method: str = "held_body"
+    position_bandwidth: float = 4.0
+    attitude_bandwidth: float = 20.0
+    thrust_uncertainty: float = 0.3
 
     def __post_init__(self) -> None:
         p = []
@@ -80,6 +85,11 @@ class DesignSpec:
             p.append(f"G_margin = {self.G_margin!r}: must be >= 1")
         if not 0 < self.tilt < 1.2:
             p.append(f"tilt = {self.tilt!r}: must be in (0, 1.2) rad")
+        for name in ("position_bandwidth", "attitude_bandwidth"):
+            if not getattr(self, name) > 0:
+                p.append(f"{name} = {getattr(self, name)!r}: must be > 0 rad/s")
+        if not 0 <= self.thrust_uncertainty < 1:
+            p.append(f"thrust_uncertainty = {self.thrust_uncertainty!r}: must be in [0, 1)")
         if self.G_method not in ("held_body", "free_body"):
             p.append(f"G_method = {self.G_method!r}: must be 'held_body' or 'free_body'")
         if p:
@@ -113,6 +123,7 @@ def run_bounds(model: Model, spec: DesignSpec) -> dict[str, Any]:
         G = disturbance_bound(model, trim, method=DisturbanceMethod(spec.G_method))
     g3 = g3_range(es, trim, tilt=spec.tilt, inertia_uncertainty=spec.inertia_uncertainty)
     out = bounds_json(G, g3, trim, spec.G_margin)
+    out["allocation_rank"] = model.allocation.rank
     out["toolbox_version"] = __version__
     out["config_hash"] = model.config.digest()
     out["spec"] = asdict(spec)
@@ -188,7 +199,40 @@ def run_design(bounds: dict[str, Any], spec: DesignSpec) -> dict[str, Any]:
         "sample_time": spec.sample_time,
         "spec": asdict(spec),
         "observer": channels,
-        "controller": None,  # the Eq. 19 controller is the next part of issue 4
+        "controller": _controller(bounds, spec, channels),
+    }
+
+
+def _controller(bounds: dict[str, Any], spec: DesignSpec, channels: list[dict[str, Any]]) -> dict[str, Any]:
+    """PD gains by LQR per channel and the closed-loop check with the observer at the
+    thrust-coefficient vertices (1 -+ thrust_uncertainty)."""
+    from aerobat.design.controller import closed_loop_eigs, pd_gains_lqr, structure_for_rank
+
+    Kp, Kd, checks = [], [], []
+    for j, ch in enumerate(channels):
+        w = spec.position_bandwidth if j < 3 else spec.attitude_bandwidth
+        kp, kd = pd_gains_lqr(w**4, 0.0, 1.0)
+        Kp.append(kp)
+        Kd.append(kd)
+        L = np.array(ch["continuous"]["L"])
+        worst = max(
+            float(closed_loop_eigs(kp, kd, L, ch["spec"]["g3_hat"], s).real.max())
+            for s in (1 - spec.thrust_uncertainty, 1.0, 1 + spec.thrust_uncertainty)
+        )
+        checks.append(worst)
+    if max(checks) >= 0:
+        from aerobat.design.observer import SynthesisError
+
+        bad = [c["channel"] for c, v in zip(channels, checks, strict=True) if v >= 0]
+        raise SynthesisError(f"controller: closed loop with the observer unstable at a thrust vertex on {bad}")
+    rank = int(bounds.get("allocation_rank", 5))
+    return {
+        "structure": structure_for_rank(rank).value,
+        "Kp": Kp,
+        "Kd": Kd,
+        "method": "LQR per channel on the double integrator (q_p = w^4, q_d = 0, r = 1)",
+        "closed_loop_max_real_eig": checks,
+        "thrust_vertices": [1 - spec.thrust_uncertainty, 1.0, 1 + spec.thrust_uncertainty],
     }
 
 

@@ -72,6 +72,9 @@ def test_design_json_carries_rechecked_certificates(demo_build) -> None:
         # continuous poles inside the region of the spec
         re = [p[0] for p in ch["continuous"]["poles"]]
         assert max(re) <= -d["spec"]["decay"] * (1 - 1e-6)
+    c = d["controller"]
+    assert c["structure"] == "cascaded"  # the paper's rank-5 thruster layout
+    assert max(c["closed_loop_max_real_eig"]) < 0 and c["thrust_vertices"] == [0.7, 1.0, 1.3]
 
 
 def test_bounds_and_design_from_files(demo_build, tmp_path: Path, capsys) -> None:

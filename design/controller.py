@@ -1,0 +1,146 @@
+"""The ESO-compensated controller (paper Eq. 19, completed; DESIGN.md §6).
+
+    u_0 = r'' - K_p (xhat_1 - r) - K_d (xhat_2 - r'),   u = alloc[ g_2^+ (u_0 - g_1 - g_3 xhat_3) ]
+
+The paper's u_0 = K x_2 alone cannot hold a position. g_2 is invertible only when the
+thrusters span all six guard coordinates (allocation rank 6: structure FULL, Eq. 19 as
+written). For the paper's layout (rank 5: nothing pushes along the guard's y axis, and the
+side thrusters push forward only) the structure is CASCADED, as multirotors are flown: the
+translational loop asks for a force F = m_G (u_0,pos - g_1,pos - g_3,pos xhat_3,pos), the
+guard's z axis is tilted onto it (desired roll and pitch, limited to a tilt envelope),
+its magnitude is the collective lift, and the attitude loop runs the same ESO-compensated
+law on the angles. Thrusts are allocated within [f_min, f_max] by bounded least squares
+on the achievable wrench rows (saturation-aware; no integrator, so no wind-up).
+
+Gains: per channel, a double integrator e'' = v with LQR weights (q_p, q_d, r), closed form
+K_p = sqrt(q_p / r), K_d = sqrt(q_d / r + 2 K_p) (checked against python-control).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import control
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from aerobat.symbolic.spatial import rot_zyx_np
+
+
+class Structure(Enum):
+    FULL = "full"  # allocation rank 6: Eq. 19 directly
+    CASCADED = "cascaded"  # rank < 6: tilt for the unactuated translations
+
+
+def structure_for_rank(rank: int) -> Structure:
+    return Structure.FULL if rank == 6 else Structure.CASCADED
+
+
+def pd_gains_lqr(q_p: float, q_d: float, r: float) -> tuple[float, float]:
+    """LQR for e'' = v with cost int (q_p e^2 + q_d e'^2 + r v^2): (K_p, K_d) in closed form."""
+    if not (q_p > 0 and q_d >= 0 and r > 0):
+        raise ValueError(f"q_p = {q_p!r}, q_d = {q_d!r}, r = {r!r}: need q_p > 0, q_d >= 0, r > 0")
+    kp = np.sqrt(q_p / r)
+    return float(kp), float(np.sqrt(q_d / r + 2 * kp))
+
+
+def pd_gains_lqr_numeric(q_p: float, q_d: float, r: float) -> tuple[float, float]:
+    """The same by python-control's Riccati solver (the cross-check)."""
+    K, _, _ = control.lqr(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.diag([q_p, q_d]), [[r]])
+    return float(K[0, 0]), float(K[0, 1])
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """structure; Kp, Kd per guard coordinate (x, y, z, roll, pitch, yaw) [1/s^2, 1/s];
+    tilt_limit [rad] of the cascaded structure."""
+
+    structure: Structure
+    Kp: np.ndarray
+    Kd: np.ndarray
+    tilt_limit: float = 0.35
+
+
+def closed_loop_eigs(kp: float, kd: float, L: np.ndarray, g3_hat: float, thrust_scale: float) -> np.ndarray:
+    """Eigenvalues of one channel's linearised closed loop with the observer in the loop.
+
+    Plant x1'' = s v + g3 x3 (s: thrust-coefficient error; x3 exogenous, so g3's error does
+    not move the poles), controller v = -kp xhat1 - kd xhat2 - g3_hat xhat3, the observer
+    predicting with v (s = 1). States [x1, x2, xhat1, xhat2, xhat3].
+    """
+    b1, b2, b3 = L
+    Kv = np.array([-kp, -kd, -g3_hat])  # v = Kv @ [xhat1, xhat2, xhat3]
+    A = np.zeros((5, 5))
+    A[0, 1] = 1.0
+    A[1, 2:5] = thrust_scale * Kv
+    A[2, 3] = 1.0  # xhat1' = xhat2 + b1 (x1 - xhat1)
+    A[2, 0] += b1
+    A[2, 2] -= b1
+    A[3, 2:5] = Kv  # xhat2' = v + g3_hat xhat3 + b2 (x1 - xhat1)
+    A[3, 4] += g3_hat
+    A[3, 0] += b2
+    A[3, 2] -= b2
+    A[4, 0] += b3  # xhat3' = b3 (x1 - xhat1)
+    A[4, 2] -= b3
+    return np.linalg.eigvals(A)
+
+
+def allocate(W: np.ndarray, wrench: np.ndarray, f_min: np.ndarray, f_max: np.ndarray, rows: list[int]) -> np.ndarray:
+    """Thrusts within limits best matching the requested guard-frame wrench on ``rows``."""
+    sol = lsq_linear(W[rows], wrench[rows], bounds=(f_min, f_max + 1e-15), method="bvls")
+    return np.clip(sol.x, f_min, f_max)
+
+
+@dataclass(frozen=True)
+class CascadedLaw:
+    """The cascaded Eq. 19 (module docstring), numeric, for simulation and test vectors.
+
+    Inputs of :meth:`thrust`: xhat1, xhat2, xhat3 (6 each), reference r, dr, ddr (6 each,
+    the roll and pitch entries of r ignored: they are the tilt the law chooses), g1, g2, g3
+    evaluated at xhat1 by the caller (extended_state functions), the thrusters' wrench
+    matrix W and limits. Returns the thrusts [N].
+    """
+
+    gains: ControllerGains
+    guard_mass: float
+    guard_inertia: np.ndarray
+
+    def thrust(
+        self,
+        xhat1: np.ndarray,
+        xhat2: np.ndarray,
+        xhat3: np.ndarray,
+        ref: np.ndarray,
+        dref: np.ndarray,
+        ddref: np.ndarray,
+        g1: np.ndarray,
+        g3: np.ndarray,
+        W: np.ndarray,
+        f_min: np.ndarray,
+        f_max: np.ndarray,
+    ) -> np.ndarray:
+        K = self.gains
+        comp = g1 + g3 @ xhat3  # generalized drift and disturbance (accelerations)
+        # translational loop: desired acceleration, then the force that realises it
+        u0 = ddref[:3] - K.Kp[:3] * (xhat1[:3] - ref[:3]) - K.Kd[:3] * (xhat2[:3] - dref[:3])
+        F = self.guard_mass * (u0 - comp[:3])  # world frame [N]
+        yaw = ref[5]
+        Fy = rot_zyx_np([0.0, 0.0, yaw]).T @ F
+        n = Fy / max(np.linalg.norm(Fy), 1e-9)
+        roll_d = float(np.clip(np.arcsin(np.clip(-n[1], -1, 1)), -K.tilt_limit, K.tilt_limit))
+        pitch_d = float(np.clip(np.arctan2(n[0], max(n[2], 1e-9)), -K.tilt_limit, K.tilt_limit))
+        # attitude loop on the Euler angles, same ESO-compensated law
+        eta_d = np.array([roll_d, pitch_d, yaw])
+        u0a = ddref[3:] - K.Kp[3:] * (xhat1[3:] - eta_d) - K.Kd[3:] * (xhat2[3:] - dref[3:])
+        R = rot_zyx_np(xhat1[3:])
+        lift = float(F @ R[:, 2])  # collective thrust along the guard's z axis
+        # generalized moments on the Euler coordinates -> guard-frame moments: tau = E^T M
+        from aerobat.symbolic.spatial import euler_rate_to_body_omega
+
+        E = np.array(euler_rate_to_body_omega(xhat1[3:]), dtype=float)
+        M_G_att = E.T @ self.guard_inertia @ E
+        tau = M_G_att @ (u0a - comp[3:])
+        M_body = np.linalg.solve(E.T, tau)
+        wrench = np.concatenate([[0.0, 0.0, lift], M_body])
+        return allocate(W, wrench, f_min, f_max, rows=[2, 3, 4, 5])
