@@ -82,6 +82,15 @@ class StripKinematics:
     u_n: Any
     U: Any
 
+    @staticmethod
+    def from_frames(P: list[Any], R: list[Any], v_rel: list[Any]) -> StripKinematics:
+        """From each strip's point, world rotation (columns x, y, z) and relative air velocity."""
+        X, Y, Z = [r[:, 0] for r in R], [r[:, 1] for r in R], [r[:, 2] for r in R]
+        ut = [ca.dot(v, x) for v, x in zip(v_rel, X, strict=True)]
+        un = [ca.dot(v, z) for v, z in zip(v_rel, Z, strict=True)]
+        U = [ca.sqrt(t**2 + n**2 + EPS_SPEED**2) for t, n in zip(ut, un, strict=True)]
+        return StripKinematics(P, X, Y, Z, v_rel, ca.vertcat(*ut), ca.vertcat(*un), ca.vertcat(*U))
+
 
 def strip_kinematics(
     tree: KinematicTree, strips: list[Strip], q: Any, dq: Any, wind: Any = (0.0, 0.0, 0.0)
@@ -92,18 +101,6 @@ def strip_kinematics(
     P = [poses[tree.link_of(s.body)].p + poses[tree.link_of(s.body)].R @ ca.DM(s.r_ref) for s in strips]
     # one forward sweep for all strip points (not one per strip)
     V_all = ca.jtimes(ca.vertcat(*P), q, dq)
-    X, Y, Z, V = [], [], [], []
-    ut, un, U = [], [], []
-    for i, s in enumerate(strips):
-        R = poses[tree.link_of(s.body)].R
-        v_rel = wind_w - V_all[3 * i : 3 * i + 3]
-        x, y, z = R[:, 0], R[:, 1], R[:, 2]
-        t_, n_ = ca.dot(v_rel, x), ca.dot(v_rel, z)
-        X.append(x)
-        Y.append(y)
-        Z.append(z)
-        V.append(v_rel)
-        ut.append(t_)
-        un.append(n_)
-        U.append(ca.sqrt(t_**2 + n_**2 + EPS_SPEED**2))
-    return StripKinematics(P, X, Y, Z, V, ca.vertcat(*ut), ca.vertcat(*un), ca.vertcat(*U))
+    R = [poses[tree.link_of(s.body)].R for s in strips]
+    v_rel = [wind_w - V_all[3 * i : 3 * i + 3] for i in range(len(strips))]
+    return StripKinematics.from_frames(P, R, v_rel)

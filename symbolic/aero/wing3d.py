@@ -29,7 +29,7 @@ import numpy as np
 
 from aerobat.symbolic.aero.lifting_line import LiftingLine
 from aerobat.symbolic.aero.models import QuasiSteadyBladeElement, UnsteadyLiftingLine
-from aerobat.symbolic.aero.strips import EPS_SPEED, StripKinematics
+from aerobat.symbolic.aero.strips import StripKinematics
 from aerobat.symbolic.aero.wagner import JONES, WagnerCoefficients
 from aerobat.symbolic.spatial import rot_axis
 
@@ -134,7 +134,7 @@ def simulate_wing(
     # symbolic strip kinematics from (phi, dphi, theta, dtheta)
     ph, dph, th, dth = (ca.SX.sym(n) for n in ("phi", "dphi", "theta", "dtheta"))
     v_air = ca.DM([-speed * np.cos(incidence), 0.0, speed * np.sin(incidence)])
-    P, X, Y, Z, V, ut, un, U = [], [], [], [], [], [], [], []
+    P, Rs, V = [], [], []
     for i in range(N):
         side = 1.0 if i < n_half else -1.0
         y = float(wing.stations[i % n_half])
@@ -145,18 +145,10 @@ def simulate_wing(
         root = ca.DM([0.0, side * wing.y_root, 0.0])
         p = root + R @ r_local
         omega = ca.vertcat(side * dph, 0, 0) + R_flap @ ca.vertcat(0, -dth, 0)
-        v_rel = v_air - ca.cross(omega, p - root)
-        x, yv, z = R[:, 0], R[:, 1], R[:, 2]
-        t_, n_ = ca.dot(v_rel, x), ca.dot(v_rel, z)
         P.append(p)
-        X.append(x)
-        Y.append(yv)
-        Z.append(z)
-        V.append(v_rel)
-        ut.append(t_)
-        un.append(n_)
-        U.append(ca.sqrt(t_**2 + n_**2 + EPS_SPEED**2))
-    kin = StripKinematics(P, X, Y, Z, V, ca.vertcat(*ut), ca.vertcat(*un), ca.vertcat(*U))
+        Rs.append(R)
+        V.append(v_air - ca.cross(omega, p - root))
+    kin = StripKinematics.from_frames(P, Rs, V)
     xi = ca.SX.sym("xi", strip_model.n_states)
     ev = strip_model.evaluate(kin, xi)
     F, M = ca.SX.zeros(3), ca.SX.zeros(3)
