@@ -162,7 +162,9 @@ def noise_gains(A: np.ndarray, L: np.ndarray) -> tuple[float, float]:
 
     ev = np.abs(np.linalg.eigvals(Acl))
     ws = np.logspace(np.log10(ev.min()) - 3, np.log10(ev.max()) + 3, 4000)
-    mags = np.array([mag(w) for w in ws])
+    # batched: solve (jw I - Acl) X = B for all w at once
+    Ms = 1j * ws[:, None, None] * np.eye(3)[None] - Acl[None]
+    mags = np.abs(np.einsum("j,wj->w", Cz[0], np.linalg.solve(Ms, np.broadcast_to(B, (ws.size, 3, 1)))[..., 0]))
     k = int(np.argmax(mags))
     lo, hi = ws[max(k - 1, 0)], ws[min(k + 1, ws.size - 1)]
     from scipy.optimize import minimize_scalar
@@ -179,7 +181,7 @@ def worst_case_peak(A: np.ndarray, L: np.ndarray, G_bar: float, r_max: float = 1
     the L1 norms of the impulse responses from G to e_i (numerical quadrature)."""
     Acl = closed_loop(A, L)
     rate = float(np.min(-np.real(np.linalg.eigvals(Acl))))
-    t = np.linspace(0.0, 40.0 / rate, 40001)
+    t = np.linspace(0.0, 40.0 / rate, 16001)
     dt = t[1] - t[0]
     Phi = scipy.linalg.expm(Acl * dt)
     x = -E3[:, 0].copy()
@@ -197,28 +199,18 @@ def worst_case_peak(A: np.ndarray, L: np.ndarray, G_bar: float, r_max: float = 1
 
 
 def _solve(prob: cp.Problem, solver: Solver) -> str:
-    """Solve with ``solver``; if Clarabel fails, fall back to SCS (every answer is
-    re-checked by :mod:`aerobat.design.certificate` anyway, never trusted on its status)."""
+    """Solve with ``solver``; a solver error is a failed point of the line search (the
+    synthesis falls back to SCS only when every point fails; every answer is re-checked by
+    :mod:`aerobat.design.certificate`, never trusted on its status)."""
     try:
         opts = {"eps": 1e-7, "max_iters": 20000} if solver is Solver.SCS else {}
         prob.solve(solver=solver.value, **opts)
-        status = str(prob.status)
+        return str(prob.status)
     except cp.error.SolverError as exc:
-        status = f"solver error: {exc}"
-    if solver is Solver.CLARABEL and status not in ("optimal", "optimal_inaccurate", "infeasible"):
-        try:
-            prob.solve(solver=Solver.SCS.value, eps=1e-7, max_iters=20000)
-            return (
-                f"{prob.status} (SCS fallback)"
-                if prob.status not in ("optimal", "optimal_inaccurate")
-                else str(prob.status)
-            )
-        except cp.error.SolverError as exc:
-            return f"solver error: {exc}"
-    return status
+        return f"solver error: {exc}"
 
 
-def line_search(f, lo: float, hi: float, n_grid: int = 7, n_refine: int = 8) -> float:
+def line_search(f, lo: float, hi: float, n_grid: int = 6, n_refine: int = 5) -> float:
     """Minimise f over [lo, hi] (log scale): a coarse grid, then golden-section refinement
     around the best grid point. f returns inf where infeasible; returns the best argument."""
     grid = np.geomspace(lo, hi, n_grid)
@@ -316,6 +308,8 @@ def synthesize_continuous(
         for a in alphas:
             objective(float(a))
     best = min(results.values(), default=None)
+    if best is None and solver is Solver.CLARABEL and any(st.startswith("solver error") for st in statuses):
+        return synthesize_continuous(spec, Solver.SCS, alphas, eps)
     if best is None:
         raise SynthesisError(_diagnose(spec, statuses))
     _, _, Pv, Yv, _ = best
@@ -369,6 +363,8 @@ def analyze_continuous(
         for a in np.asarray(alphas) / w:
             objective(float(a))
     best = min(results.values(), default=None)
+    if best is None and solver is Solver.CLARABEL:
+        return analyze_continuous(spec, gains, Solver.SCS, alphas)
     if best is None:
         raise SynthesisError("analysis LMI infeasible for every decay rate tried")
     _, a_best, Pt, status = best
@@ -499,6 +495,8 @@ def synthesize_discrete(
         for lv in lambdas:
             objective(float(lv))
     best = min(results.values(), default=None)
+    if best is None and solver is Solver.CLARABEL and any(st.startswith("solver error") for st in statuses):
+        return synthesize_discrete(spec, Ts, disk_radius, Solver.SCS, lambdas)
     if best is None:
         raise SynthesisError(
             f"discrete observer synthesis infeasible at Ts = {Ts:g} s (solver said {sorted(set(statuses))}); "
