@@ -159,3 +159,20 @@ def test_worst_case_simulation_attains_the_exact_peak_for_gao() -> None:
     s = spec()
     g = ObserverGains(gao_gains(20.0, G3), "continuous")
     assert simulate_worst_case(s, g) == pytest.approx(3 * G_BAR / 20.0, rel=1e-3)
+
+
+def test_observer_controller_duality() -> None:
+    """Observer design on (A, C) is controller design on (A^T, C^T): python-control's pole
+    placement on the dual gives L = K^T with the observer poles where placed, and the
+    alpha-stability LMI certifies the same decay rate for A - L C and its transpose."""
+    import control
+
+    s = spec()
+    poles = np.array([-30.0, -40.0, -50.0])
+    K = control.place(s.A.T, np.array([[1.0], [0.0], [0.0]]), poles)
+    L = np.asarray(K).ravel()
+    Acl = closed_loop(s.A, L)
+    assert np.allclose(np.sort(np.linalg.eigvals(Acl).real), np.sort(poles), rtol=1e-8)
+    scaled = Acl / 40.0
+    assert lmi_decay_rate(scaled) == pytest.approx(lmi_decay_rate(scaled.T), rel=2e-3)
+    assert lmi_decay_rate(scaled) == pytest.approx(2 * 30.0 / 40.0, rel=2e-3)
