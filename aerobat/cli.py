@@ -109,17 +109,14 @@ def _derive(args: argparse.Namespace, quiet: bool) -> Model:
 
 
 def _read_json(path: Path, what: str) -> dict:
-    import json
+    from aerobat.io import read_json_artefact
 
-    if not path.is_file():
-        raise ArtefactError(f"{path}: no such file; run `aerobat {what}` first")
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ArtefactError(f"{path}: corrupt JSON ({exc})") from exc
-    if not isinstance(data, dict) or data.get("schema_version") != 1:
-        raise ArtefactError(f"{path}: not a {what} file this toolbox reads (schema_version 1)")
-    return data
+    return read_json_artefact(
+        path,
+        1,
+        missing=f"{path}: no such file; run `aerobat {what}` first",
+        wrong_schema=f"{path}: not a {what} file this toolbox reads (schema_version 1)",
+    )
 
 
 def _bounds(model: Model, spec_file: Path | None, out: Path) -> dict:

@@ -12,6 +12,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from aerobat.errors import ArtefactError
+
 
 @contextlib.contextmanager
 def atomic_folder(target: str | Path) -> Iterator[Path]:
@@ -59,3 +61,23 @@ def write_json(path: str | Path, data: Any) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def read_json_artefact(path: str | Path, schema_version: int, missing: str, wrong_schema: str) -> dict[str, Any]:
+    """Read a JSON artefact, with clear errors (:class:`ArtefactError`).
+
+    ``missing``: the message when the file does not exist; ``wrong_schema``: the message
+    when it is not a dict of this ``schema_version``, formatted with ``found`` (the
+    version it has).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ArtefactError(missing)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ArtefactError(f"{path}: corrupt JSON ({exc})") from exc
+    found = data.get("schema_version") if isinstance(data, dict) else None
+    if found != schema_version:
+        raise ArtefactError(wrong_schema.format(found=found))
+    return data

@@ -20,7 +20,6 @@ import dataclasses
 import functools
 import json
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -31,6 +30,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+from _ctiming import COMPILE_TIMEOUT_S, compile_c, log, median_us, timing_loop
 
 from aerobat.config import Config, load_config
 from aerobat.symbolic import coordinates as co
@@ -39,8 +39,6 @@ from aerobat.symbolic.model import Model, derive
 
 PRESET = "paper"
 CASADI: str = getattr(ca, "__version__", "?")
-GCC = ["gcc", "-O2", "-fPIC", "-shared"]
-COMPILE_TIMEOUT_S = 300.0
 CHECK_RTOL = 1e-9
 RATIO_TARGET = 3.0  # plant with aerodynamics <= 3x the rigid model per evaluation
 RATE_TARGET = 1.0  # held gait: >= 1 simulated second per wall second
@@ -51,16 +49,6 @@ AERO_MODELS = {
     "quasi_steady": "quasi-steady",
     "none": "no aerodynamics",
 }
-LOOP_C = """typedef int (*fn_t)(const double**, double**, long long*, double*, int);
-void bench_loop(void* f, const double** arg, double** res, long long* iw, double* w, long n) {
-  fn_t fn = (fn_t)f;
-  for (long i = 0; i < n; ++i) fn(arg, res, iw, w, 0);
-}
-"""
-
-
-def log(msg: str) -> None:
-    print(msg, flush=True)
 
 
 @dataclass
@@ -148,25 +136,7 @@ class CFunc:
             loop(self.ptr, self.arg, self.res, self.iw, self.w, n)
             return time.perf_counter() - t0
 
-        n = 100
-        while (t := run(n)) < 0.05:
-            n *= 4
-        n = max(100, int(n * 0.2 / t))
-        return 1e6 * statistics.median(run(n) / n for _ in range(repeats))
-
-
-def compile_c(src: Path) -> tuple[float | str, ctypes.CDLL | None]:
-    """gcc -O2 -fPIC -shared; returns (seconds | "timeout" | "failed", loaded library or None)."""
-    so = src.with_suffix(".so")
-    t0 = time.perf_counter()
-    try:
-        proc = subprocess.run([*GCC, "-o", str(so), str(src), "-lm"], capture_output=True, timeout=COMPILE_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        return "timeout", None
-    if proc.returncode != 0:
-        log(proc.stderr.decode(errors="replace")[-2000:])
-        return "failed", None
-    return time.perf_counter() - t0, ctypes.CDLL(str(so))
+        return median_us(run, repeats, 100)
 
 
 def compile_function(f: ca.Function, work: Path, stem: str) -> tuple[float | str, CFunc | None]:
@@ -202,11 +172,7 @@ def vm_us_per_call(f: ca.Function, values: Sequence[Any], repeats: int) -> float
             f(*values)
         return time.perf_counter() - t0
 
-    n = 20
-    while (t := run(n)) < 0.05:
-        n *= 4
-    n = max(20, int(n * 0.2 / t))
-    return 1e6 * statistics.median(run(n) / n for _ in range(repeats))
+    return median_us(run, repeats, 20)
 
 
 def vm_map_us(f: ca.Function, values: Sequence[Any], repeats: int, n: int = MAP_N) -> float:
@@ -441,11 +407,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def run(args: argparse.Namespace, work: Path) -> int:
     cfg = load_config(PRESET)
-    (work / "loop.c").write_text(LOOP_C)
-    _, loop_lib = compile_c(work / "loop.c")
-    assert loop_lib is not None, "cannot compile the timing loop with gcc"
-    loop = loop_lib.bench_loop
-    loop.argtypes, loop.restype = [ctypes.c_void_p] * 5 + [ctypes.c_long], None
+    loop = timing_loop(work)
     u = hover_u(cfg)
     log(f"preset {PRESET!r} (config digest {cfg.digest()[:12]}), casadi {CASADI}, default aero model "
         f"{cfg.aero.model!r}, work dir {work}")  # fmt: skip

@@ -18,7 +18,6 @@ import argparse
 import ctypes
 import json
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -29,6 +28,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+from _ctiming import COMPILE_TIMEOUT_S, compile_c, log, median_us, timing_loop
 
 from aerobat.config import Config, load_config
 from aerobat.symbolic.bands import band_potential
@@ -39,21 +39,9 @@ from aerobat.symbolic.recursive import crba, rnea
 
 PRESET, NQ = "paper", 14
 CASADI: str = getattr(ca, "__version__", "?")
-GCC = ["gcc", "-O2", "-fPIC", "-shared"]
-COMPILE_TIMEOUT_S = 300.0
 CHECK_RTOL = 1e-9
 PIN_TRACED = (1592, 1883)  # Pinocchio's CasADi-traced CRBA/RNEA, earlier prototype (DESIGN), not measured here
 C_SIGNATURE = "int {name}(const double** arg, double** res, long long* iw, double* w, int mem)"
-LOOP_C = """typedef int (*fn_t)(const double**, double**, long long*, double*, int);
-void bench_loop(void* f, const double** arg, double** res, long long* iw, double* w, long n) {
-  fn_t fn = (fn_t)f;
-  for (long i = 0; i < n; ++i) fn(arg, res, iw, w, 0);
-}
-"""
-
-
-def log(msg: str) -> None:
-    print(msg, flush=True)
 
 
 @dataclass
@@ -116,25 +104,7 @@ class CFunc:
             loop(self.ptr, self.arg, self.res, self.iw, self.w, n)
             return time.perf_counter() - t0
 
-        n = 1000
-        while (t := run(n)) < 0.05:
-            n *= 4
-        n = max(1000, int(n * 0.2 / t))
-        return 1e6 * statistics.median(run(n) / n for _ in range(repeats))
-
-
-def compile_c(src: Path) -> tuple[float | str, ctypes.CDLL | None]:
-    """gcc -O2 -fPIC -shared; returns (seconds | "timeout" | "failed", loaded library or None)."""
-    so = src.with_suffix(".so")
-    t0 = time.perf_counter()
-    try:
-        proc = subprocess.run([*GCC, "-o", str(so), str(src), "-lm"], capture_output=True, timeout=COMPILE_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        return "timeout", None
-    if proc.returncode != 0:
-        log(proc.stderr.decode(errors="replace")[-2000:])
-        return "failed", None
-    return time.perf_counter() - t0, ctypes.CDLL(str(so))
+        return median_us(run, repeats, 1000)
 
 
 def casadi_route(route: Route, fD: ca.Function, fH: ca.Function, work: Path, stem: str, loop: Callable[..., None],
@@ -443,11 +413,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def run(args: argparse.Namespace, work: Path) -> int:
     cfg = load_config(PRESET)
-    (work / "loop.c").write_text(LOOP_C)
-    _, loop_lib = compile_c(work / "loop.c")
-    assert loop_lib is not None, "cannot compile the timing loop with gcc"
-    loop = loop_lib.bench_loop
-    loop.argtypes, loop.restype = [ctypes.c_void_p] * 5 + [ctypes.c_long], None
+    loop = timing_loop(work)
     states = random_states(2)
     log(f"preset {PRESET!r}, {NQ} coordinates, casadi {CASADI}, work dir {work}")
 

@@ -32,6 +32,7 @@ from aerobat.design.trim import HoverTrim
 from aerobat.errors import AerobatError
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.flapping import held_gait
+from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.model import Model
 from aerobat.symbolic.plant import full_coordinates
 
@@ -66,7 +67,6 @@ def held_guard_disturbance(
     gmodel = model.gait.with_frequency(frequency)
     nu_b, nf = len(co.BODY), len(co.FREE)
     n_xi = model["aero"].size_in(2)[0]
-    g_rows = [co.FREE.index(i) for i in co.GUARD]
     u_rows = [co.FREE.index(i) for i in co.BODY]
     qu, dqu, xi, t = ca.SX.sym("q_u", nu_b), ca.SX.sym("dq_u", nu_b), ca.SX.sym("xi", n_xi), ca.SX.sym("t")
     a, da, dda = gmodel.symbolic(t)
@@ -80,7 +80,7 @@ def held_guard_disturbance(
     D, H = model.mass_matrix(q), model.bias_forces(q, dq)
     dxi, Q = model["aero"](q, dq, xi)[0:2]
     U, A_ = co.BODY, co.WINGS
-    ddq_u = ca.solve(D[U, U], -D[U, A_] @ dda - H[U] + Q[U])
+    ddq_u = cholesky_solve(D[U, U], -D[U, A_] @ dda - H[U] + Q[U])
     ddq = ca.SX.zeros(co.NQ)
     for k, i in enumerate(U):
         ddq[i] = ddq_u[k]
@@ -99,15 +99,8 @@ def held_guard_disturbance(
     run = step.mapaccum("run", cycles * steps_per_cycle, [0, 1], [0, 1])
     s0 = np.concatenate([trim.q_f[u_rows], np.zeros(nu_b), trim.xi0])
     _, ts, X3 = run(s0, 0.0)
-    h_G = np.array(model_guard_bias(model, trim.q_f[g_rows])).ravel()
     tt = np.concatenate([[0.0], np.array(ts).ravel()[:-1]])
-    return tt, np.array(X3).T + h_G
-
-
-def model_guard_bias(model: Model, x1: np.ndarray) -> Any:
-    from aerobat.design.extended_state import extended_state_model
-
-    return extended_state_model(model).guard_bias(x1, np.zeros(len(co.GUARD)))
+    return tt, np.array(X3).T + trim.guard_bias
 
 
 class BoundsError(AerobatError):
@@ -138,8 +131,7 @@ def held_body_disturbance(model: Model, trim: HoverTrim, frequency: float) -> tu
     m = dataclasses.replace(m, functions=fns)
     r = held_gait(m, cycles=1, steps_per_cycle=400, q_f=trim.q_f, periodic_start=True)
     g_rows = [co.FREE.index(i) for i in co.GUARD]
-    h_G = np.array(model_guard_bias(model, trim.q_f[g_rows])).ravel()
-    return r.t, h_G - r.hold[:, g_rows]
+    return r.t, trim.guard_bias - r.hold[:, g_rows]
 
 
 def disturbance_bound(

@@ -25,7 +25,7 @@ import control
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from aerobat.symbolic.spatial import rot_zyx_np
+from aerobat.symbolic.spatial import euler_rate_to_body_omega, rot_zyx_np
 
 
 class Structure(Enum):
@@ -136,8 +136,6 @@ class CascadedLaw:
         R = rot_zyx_np(xhat1[3:])
         lift = float(F @ R[:, 2])  # collective thrust along the guard's z axis
         # generalized moments on the Euler coordinates -> guard-frame moments: tau = E^T M
-        from aerobat.symbolic.spatial import euler_rate_to_body_omega
-
         E = np.array(euler_rate_to_body_omega(xhat1[3:]), dtype=float)
         M_G_att = E.T @ self.guard_inertia @ E
         tau = M_G_att @ (u0a - comp[3:])

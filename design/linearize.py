@@ -20,6 +20,7 @@ from aerobat.design.extended_state import ExtendedStateModel
 from aerobat.design.trim import HoverTrim
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
+from aerobat.symbolic.plant import full_coordinates, plant_state_table
 
 GUARD_OUTPUTS = [f"y_{co.NAMES[i]}" for i in co.GUARD]
 
@@ -39,8 +40,6 @@ def linearize_plant(model: Model, trim: HoverTrim, n_phases: int = 100) -> contr
     gait = model["gait"]
     nf, nu = len(co.FREE), model.n_thrusters
     qf, dqf, u, t = ca.SX.sym("q_f", nf), ca.SX.sym("dq_f", nf), ca.SX.sym("u", nu), ca.SX.sym("t")
-    from aerobat.symbolic.plant import full_coordinates
-
     g = gait(t)
     q, dq = full_coordinates(ca.vertcat(qf, dqf), g)
     ddq = fd(q, dq, u, g[2], ca.SX.zeros(co.NQ))
@@ -57,8 +56,6 @@ def linearize_plant(model: Model, trim: HoverTrim, n_phases: int = 100) -> contr
     C = np.zeros((len(co.GUARD), n))
     for k, i in enumerate(co.GUARD):
         C[k, co.FREE.index(i)] = 1.0
-    from aerobat.symbolic.plant import plant_state_table
-
     names = [r["name"] for r in plant_state_table(0)]
     return control.ss(
         A,

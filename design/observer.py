@@ -16,12 +16,15 @@ channel's reference bandwidth; unscaled, Clarabel returns inaccurate bounds.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Any
 
 import cvxpy as cp
 import numpy as np
 import scipy.linalg
+from scipy.optimize import minimize_scalar
 
 from aerobat.errors import AerobatError
 
@@ -167,8 +170,6 @@ def noise_gains(A: np.ndarray, L: np.ndarray) -> tuple[float, float]:
     mags = np.abs(np.einsum("j,wj->w", Cz[0], np.linalg.solve(Ms, np.broadcast_to(B, (ws.size, 3, 1)))[..., 0]))
     k = int(np.argmax(mags))
     lo, hi = ws[max(k - 1, 0)], ws[min(k + 1, ws.size - 1)]
-    from scipy.optimize import minimize_scalar
-
     res = minimize_scalar(lambda w: -mag(w), bounds=(lo, hi), method="bounded", options={"xatol": 1e-12 * hi})
     hinf = max(float(-res.fun), float(mags.max()), mag(0.0))
     Wc = scipy.linalg.solve_continuous_lyapunov(Acl, -B @ B.T)
@@ -236,6 +237,50 @@ def line_search(f, lo: float, hi: float, n_grid: int = 6, n_refine: int = 5) -> 
     return float(min(cands)[1])
 
 
+def _sweep(
+    prob: cp.Problem,
+    param: cp.Parameter,
+    gamma: cp.Variable,
+    P: cp.Variable,
+    Y: cp.Variable | None,
+    solver: Solver,
+    points: Any,
+    search: tuple[float, float, Callable[[float], float]],
+) -> tuple[tuple[float, float, np.ndarray, np.ndarray | None, str] | None, list[str]]:
+    """Solve ``prob`` for values of ``param``: the given ``points``, or a :func:`line_search`
+    of x over (lo, hi) with param = to_param(x). Returns the best (gamma, param, P, Y,
+    status) and every solver status."""
+    statuses: list[str] = []
+    results: list[tuple[float, float, np.ndarray, np.ndarray | None, str]] = []
+
+    def objective(value: float) -> float:
+        param.value = float(value)
+        status = _solve(prob, solver)
+        statuses.append(status)
+        if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
+            y = None if Y is None else np.array(Y.value)
+            results.append((float(gamma.value), float(value), np.array(P.value), y, status))
+            return float(gamma.value)
+        return np.inf
+
+    if points is None:
+        lo, hi, to_param = search
+        line_search(lambda x: objective(to_param(x)), lo, hi)
+    else:
+        for v in points:
+            objective(float(v))
+    return min(results, key=lambda r: r[0], default=None), statuses
+
+
+def _identity(x: float) -> float:
+    return x
+
+
+def _errored(status_list: list[str]) -> bool:
+    """Did the solver error out at some point (rather than find it infeasible)?"""
+    return any(st.startswith("solver error") for st in status_list)
+
+
 def _sym(M: cp.Expression) -> cp.Expression:
     return 0.5 * (M + M.T)
 
@@ -290,29 +335,13 @@ def synthesize_continuous(
             << 0
         )
     prob = cp.Problem(cp.Minimize(gamma), cons)
-    statuses: list[str] = []
-    results: dict[float, tuple[float, float, np.ndarray, np.ndarray, str]] = {}
-
-    def objective(a: float) -> float:
-        alpha.value = float(a)
-        status = _solve(prob, solver)
-        statuses.append(status)
-        if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
-            results[a] = (float(gamma.value), float(a), np.array(P.value), np.array(Y.value), status)
-            return float(gamma.value)
-        return np.inf
-
-    if alphas is None:
-        line_search(objective, 1e-3, 2 * rho)
-    else:
-        for a in alphas:
-            objective(float(a))
-    best = min(results.values(), default=None)
-    if best is None and solver is Solver.CLARABEL and any(st.startswith("solver error") for st in statuses):
+    best, statuses = _sweep(prob, alpha, gamma, P, Y, solver, alphas, (1e-3, 2 * rho, _identity))
+    if best is None and solver is Solver.CLARABEL and _errored(statuses):
         return synthesize_continuous(spec, Solver.SCS, alphas, eps)
     if best is None:
         raise SynthesisError(_diagnose(spec, statuses))
     _, _, Pv, Yv, _ = best
+    assert Yv is not None  # the synthesis sweeps record Y
     L_scaled = np.linalg.solve(Pv, Yv).ravel()
     L = L_scaled * w * S / S[0]  # unscale: L_i = L~_i w S_i / S_1
     gains = ObserverGains(L, "continuous")
@@ -347,27 +376,13 @@ def analyze_continuous(
     for r in sorted(set(spec.r_range)):
         cons.append(_ellipsoid_lmi(M, P, P @ Lt, r, alpha, mu, v_s) << 0)
     prob = cp.Problem(cp.Minimize(gamma), cons)
-    results: dict[float, tuple[float, float, np.ndarray, str]] = {}
-
-    def objective(a: float) -> float:
-        alpha.value = float(a)
-        status = _solve(prob, solver)
-        if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
-            results[a] = (float(gamma.value), float(a), np.array(P.value), status)
-            return float(gamma.value)
-        return np.inf
-
-    if alphas is None:
-        line_search(objective, 1e-3 * rate, 1.99 * rate)
-    else:
-        for a in np.asarray(alphas) / w:
-            objective(float(a))
-    best = min(results.values(), default=None)
+    points = None if alphas is None else np.asarray(alphas) / w
+    best, _ = _sweep(prob, alpha, gamma, P, None, solver, points, (1e-3 * rate, 1.99 * rate, _identity))
     if best is None and solver is Solver.CLARABEL:
         return analyze_continuous(spec, gains, Solver.SCS, alphas)
     if best is None:
         raise SynthesisError("analysis LMI infeasible for every decay rate tried")
-    _, a_best, Pt, status = best
+    _, a_best, Pt, _, status = best
     # unscale: e = S e~, e~^T Pt e~ <= 1  <=>  e^T (S^-1 Pt S^-1) e <= 1; alpha~ = alpha / w
     Sinv = np.diag(1.0 / S)
     P_unscaled = Sinv @ Pt @ Sinv
@@ -476,26 +491,9 @@ def synthesize_discrete(
                     >> 0
                 )
     prob = cp.Problem(cp.Minimize(gamma), cons)
-    statuses: list[str] = []
-    results: dict[float, tuple[float, float, np.ndarray, np.ndarray, str]] = {}
-
-    def objective(lv: float) -> float:
-        lam.value = float(lv)
-        status = _solve(prob, solver)
-        statuses.append(status)
-        if status in ("optimal", "optimal_inaccurate") and gamma.value is not None:
-            results[lv] = (float(gamma.value), float(lv), np.array(P.value), np.array(Y.value), status)
-            return float(gamma.value)
-        return np.inf
-
-    if lambdas is None:
-        # lambda close to 1 matters (slow decay per step): search 1 - lambda on a log scale
-        line_search(lambda x: objective(1.0 - x), 1e-3, 0.98)
-    else:
-        for lv in lambdas:
-            objective(float(lv))
-    best = min(results.values(), default=None)
-    if best is None and solver is Solver.CLARABEL and any(st.startswith("solver error") for st in statuses):
+    # lambda close to 1 matters (slow decay per step): search 1 - lambda on a log scale
+    best, statuses = _sweep(prob, lam, gamma, P, Y, solver, lambdas, (1e-3, 0.98, lambda x: 1.0 - x))
+    if best is None and solver is Solver.CLARABEL and _errored(statuses):
         return synthesize_discrete(spec, Ts, disk_radius, Solver.SCS, lambdas)
     if best is None:
         raise SynthesisError(
@@ -503,6 +501,7 @@ def synthesize_discrete(
             f"the disk |z| <= {disk_radius:g} or the sample time binds"
         )
     _, l_best, Pt, Yt, status = best
+    assert Yt is not None
     L_scaled = np.linalg.solve(Pt, Yt).ravel()
     L = S * L_scaled / S[0]
     Sinv = np.diag(1.0 / S)

@@ -19,10 +19,12 @@ import numpy as np
 from aerobat import __version__
 from aerobat.design.bounds import DisturbanceMethod, bounds_json, disturbance_bound, g3_range
 from aerobat.design.certificate import recheck
+from aerobat.design.controller import closed_loop_eigs, pd_gains_lqr, structure_for_rank
 from aerobat.design.extended_state import extended_state_model
 from aerobat.design.observer import (
     ChannelSpec,
     ObserverGains,
+    SynthesisError,
     analyze_continuous,
     closed_loop,
     gao_gains,
@@ -34,7 +36,6 @@ from aerobat.design.observer import (
 )
 from aerobat.design.trim import hover_trim
 from aerobat.errors import ConfigError
-from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
 
 
@@ -206,8 +207,6 @@ def run_design(bounds: dict[str, Any], spec: DesignSpec) -> dict[str, Any]:
 def _controller(bounds: dict[str, Any], spec: DesignSpec, channels: list[dict[str, Any]]) -> dict[str, Any]:
     """PD gains by LQR per channel and the closed-loop check with the observer at the
     thrust-coefficient vertices (1 -+ thrust_uncertainty)."""
-    from aerobat.design.controller import closed_loop_eigs, pd_gains_lqr, structure_for_rank
-
     Kp, Kd, checks = [], [], []
     for j, ch in enumerate(channels):
         w = spec.position_bandwidth if j < 3 else spec.attitude_bandwidth
@@ -221,8 +220,6 @@ def _controller(bounds: dict[str, Any], spec: DesignSpec, channels: list[dict[st
         )
         checks.append(worst)
     if max(checks) >= 0:
-        from aerobat.design.observer import SynthesisError
-
         bad = [c["channel"] for c, v in zip(channels, checks, strict=True) if v >= 0]
         raise SynthesisError(f"controller: closed loop with the observer unstable at a thrust vertex on {bad}")
     rank = int(bounds.get("allocation_rank", 5))
@@ -266,7 +263,3 @@ def design_table(design: dict[str, Any]) -> str:
             f"{g['exact_e3']:>10.4g} {c['noise_hinf']:>11.4g} {d['certificate']['bound_e3']:>11.4g} {'ok':>8}"
         )
     return "\n".join(lines)
-
-
-def channel_names() -> list[str]:
-    return [co.NAMES[i] for i in co.GUARD]

@@ -27,11 +27,7 @@ from aerobat.errors import AerobatError
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.flapping import HeldGaitResult, held_gait
 from aerobat.symbolic.model import Model
-from aerobat.symbolic.spatial import rot_axis
-
-
-def rot_axis_np(axis: int, angle: float) -> np.ndarray:
-    return np.array(rot_axis(axis, angle), dtype=float)
+from aerobat.symbolic.spatial import rot_zyx_np
 
 
 class TrimError(AerobatError):
@@ -52,6 +48,7 @@ class HoverTrim:
     body_residual: np.ndarray
     allocation_residual: np.ndarray
     iterations: int
+    guard_bias: np.ndarray  # h_G(x_1*, 0): the guard's own gravity term at the trim [N, N m]
 
 
 def hover_trim(
@@ -94,7 +91,7 @@ def hover_trim(
         if np.max(np.abs(alloc_res)) < 1e-9 * max(1.0, float(np.max(np.abs(W)))):
             break
         # tilt the guard's z axis onto the required force, in the yaw frame
-        F = rot_axis_np(2, ref[3]).T @ W[:3]
+        F = rot_zyx_np([0.0, 0.0, ref[3]]).T @ W[:3]
         n = F / np.linalg.norm(F)
         tilt = np.array([np.arcsin(-n[1]), np.arctan2(n[0], n[2])])
     else:
@@ -102,8 +99,8 @@ def hover_trim(
             "hover trim: the thrusters cannot hold the guard even tilted; needed wrench "
             f"{np.round(W, 4).tolist()} [N, N m], best within limits leaves {np.round(alloc_res, 4).tolist()}"
         )
-    x3 = np.array(es.guard_bias(q_f[g_rows], np.zeros(6))).ravel() - B_g @ sol.x
-    return HoverTrim(q_f, sol.x, r.xi0, x3, r.mean_hold[u_rows], alloc_res, iterations)
+    h_G = np.array(es.guard_bias(q_f[g_rows], np.zeros(6))).ravel()
+    return HoverTrim(q_f, sol.x, r.xi0, h_G - B_g @ sol.x, r.mean_hold[u_rows], alloc_res, iterations, h_G)
 
 
 def _body_trim(

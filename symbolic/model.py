@@ -13,7 +13,6 @@ f = guard ∪ body (12 free coordinates) and a = wings (prescribed):
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +24,7 @@ import numpy as np
 from aerobat import __version__
 from aerobat.config import Config, config_from_dict
 from aerobat.errors import ArtefactError
-from aerobat.io import atomic_folder, write_json
+from aerobat.io import atomic_folder, read_json_artefact, write_json
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.strips import strip_layout
 from aerobat.symbolic.bands import band_potential, band_rayleigh
@@ -162,8 +161,8 @@ def derive(cfg: Config) -> Model:
 
     F, A, Gd, U = co.FREE, co.WINGS, co.GUARD, co.BODY
     rhs = -D[F, A] @ dda - H[F] + B[F, :] @ u + Qd[F]
-    ddq_free = cholesky_solve(D[F, F], rhs)
     ddq_free_ext = cholesky_solve(D[F, F], rhs + Q[F])
+    ddq_free = ca.substitute(ddq_free_ext, Q, ca.SX.zeros(co.NQ))  # the same solve, Q = 0
     ddq_all = cholesky_solve(D, tau - H + Qd)
 
     gait = fit_gait(cfg.gait.harmonics, cfg.gait.frequency)
@@ -280,16 +279,12 @@ def load_model(folder: str | Path) -> Model:
     if not (folder / MODEL_JSON).is_file() and (folder / "model" / MODEL_JSON).is_file():
         folder = folder / "model"
     meta_path = folder / MODEL_JSON
-    if not meta_path.is_file():
-        raise ArtefactError(f"{folder}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first")
-    try:
-        meta = json.loads(meta_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ArtefactError(f"{meta_path}: corrupt JSON ({exc})") from exc
-    if meta.get("schema_version") != SCHEMA_VERSION:
-        raise ArtefactError(
-            f"{meta_path}: schema_version = {meta.get('schema_version')!r}, this toolbox reads {SCHEMA_VERSION}"
-        )
+    meta = read_json_artefact(
+        meta_path,
+        SCHEMA_VERSION,
+        missing=f"{folder}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first",
+        wrong_schema=f"{meta_path}: schema_version = {{found!r}}, this toolbox reads {SCHEMA_VERSION}",
+    )
     cfg = config_from_dict(meta["parameters"])
     if cfg.digest() != meta["config_hash"]:
         raise ArtefactError(f"{meta_path}: config_hash does not match its parameters (edited by hand?)")
