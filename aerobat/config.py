@@ -111,7 +111,7 @@ class WingConfig:
 
     proximal: WingSegmentConfig = field(metadata={"doc": "proximal segment"})
     distal: WingSegmentConfig = field(metadata={"doc": "distal segment"})
-    shoulder: Vec3 = _f("left shoulder joint in the body frame (y > 0)", "m")
+    shoulder: Vec3 = _f("left shoulder joint in the body frame (y >= 0)", "m")
 
 
 @dataclass(frozen=True)
@@ -124,6 +124,12 @@ class BandConfig:
     stiffness: float = _f("axial stiffness k", "N/m", NONNEGATIVE)
     rest_length: float = _f("rest length l0", "m", NONNEGATIVE)
     damping: float = _f("axial damping (Rayleigh)", "N s/m", NONNEGATIVE, default=0.0)
+    lateral_damping: float = _f(
+        "damping of the anchors' relative velocity across the band (Rayleigh; docs/model.md, 'Band damping')",
+        "N s/m",
+        NONNEGATIVE,
+        default=0.0,
+    )
 
 
 @dataclass(frozen=True)

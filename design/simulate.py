@@ -1,7 +1,7 @@
 """Closed-loop hover simulation of the full model (DESIGN.md §6, §8).
 
 Plant: the 14-DoF model with the unsteady aerodynamic states and the prescribed gait
-(``plant_w(x, u, t, wind)``, not the design model), integrated by fixed-step RK4 with
+(``plant_w(x, u, t, wind, p)``, not the design model; ``p`` a :class:`Perturbation`), integrated by fixed-step RK4 with
 ``substeps`` steps per control period (default 4: 0.5 ms at T_s = 2 ms, 364 steps per gait
 cycle; tests/test_simulate.py halves the step and bounds the change), compiled with the
 host's C compiler (:mod:`aerobat.jit`).
@@ -106,8 +106,8 @@ class Simulator:
     es: ExtendedStateModel
     law: OnboardLaw
     trim: Trim
-    step: ca.Function  # (x, u, t, wind) -> x after T_s
-    x3_true: ca.Function  # (x, u, t, wind) -> x3
+    step: ca.Function  # (x, u, t, wind, p) -> x after T_s
+    x3_true: ca.Function  # (x, u, t, wind, p) -> x3
     compiled: dict[str, ca.Function]
     substeps: int
     Ts: float
@@ -132,14 +132,15 @@ class Simulator:
         nx = pw.size_in(0)[0]
         h = Ts / substeps
         X, U, T, Wd = ca.MX.sym("x", nx), ca.MX.sym("u", len(cfg.thrusters)), ca.MX.sym("t"), ca.MX.sym("wind", 3)
-        k1 = pw(X, U, T, Wd)
-        k2 = pw(X + h / 2 * k1, U, T + h / 2, Wd)
-        k3 = pw(X + h / 2 * k2, U, T + h / 2, Wd)
-        k4 = pw(X + h * k3, U, T + h, Wd)
-        rk4 = ca.Function("rk4", [X, U, T, Wd], [X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), T + h])
+        P = ca.MX.sym("p", pw.size_in(4)[0])
+        k1 = pw(X, U, T, Wd, P)
+        k2 = pw(X + h / 2 * k1, U, T + h / 2, Wd, P)
+        k3 = pw(X + h / 2 * k2, U, T + h / 2, Wd, P)
+        k4 = pw(X + h * k3, U, T + h, Wd, P)
+        rk4 = ca.Function("rk4", [X, U, T, Wd, P], [X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), T + h])
         acc = rk4.mapaccum("acc", substeps, [0, 2], [0, 1])
-        xs, _ = acc(X, U, T, Wd)
-        step = ca.Function("sim_step", [X, U, T, Wd], [xs[:, -1]], ["x", "u", "t", "wind"], ["x_next"])
+        xs, _ = acc(X, U, T, Wd, P)
+        step = ca.Function("sim_step", [X, U, T, Wd, P], [xs[:, -1]], ["x", "u", "t", "wind", "p"], ["x_next"])
         x3f = true_disturbance_along(model, es, pw, name="sim_x3")
         fns = [step, x3f, law.tick]
         compiled = compile_functions(fns, f"aerobat_sim_s{substeps}") if compile else {f.name(): f for f in fns}
@@ -159,8 +160,14 @@ class Simulator:
     def python_controller(self) -> PythonController:
         return PythonController(self.law, self.compiled)
 
-    def run(self, scenario: Scenario, controller: Controller | None = None, progress: bool = False) -> SimResult:
-        return run(self, scenario, controller or self.python_controller(), progress)
+    def run(
+        self,
+        scenario: Scenario,
+        controller: Controller | None = None,
+        progress: bool = False,
+        perturbation: Perturbation | None = None,
+    ) -> SimResult:
+        return run(self, scenario, controller or self.python_controller(), progress, perturbation)
 
 
 @dataclass
@@ -267,7 +274,36 @@ def reference(scenario: Scenario, trim: Trim, t: np.ndarray) -> np.ndarray:
     return r
 
 
-def run(sim: Simulator, scenario: Scenario, controller: Controller, progress: bool = False) -> SimResult:
+PITCH_GUARD, PITCH_BODY = co.FREE.index(co.INDEX["guard_pitch"]), co.FREE.index(co.INDEX["body_pitch"])
+PITCH_LIMIT = math.radians(80.0)  # a run stops before the ZYX chart's singularity at 90 deg
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """How the simulated plant differs from the model the law was designed on (the Monte
+    Carlo draws of :mod:`aerobat.design.sweep`); the controller does not know. Nominal: all
+    ones. ``thrust_scale``: per thruster, delivered / commanded thrust (0 = a dead
+    thruster); ``aero_scale``: factor on the wings' aerodynamic force; ``gait_rate``: the
+    gait's frequency over the model's."""
+
+    aero_scale: float = 1.0
+    gait_rate: float = 1.0
+    thrust_scale: tuple[float, ...] | None = None  # None: all 1
+
+    def vector(self, n_thrusters: int) -> np.ndarray:
+        ts = np.ones(n_thrusters) if self.thrust_scale is None else np.asarray(self.thrust_scale, float)
+        if ts.shape != (n_thrusters,):
+            raise SimulationError(f"thrust_scale has {ts.size} entries: the model has {n_thrusters} thrusters")
+        return np.concatenate([[self.aero_scale, self.gait_rate], ts])
+
+
+def run(
+    sim: Simulator,
+    scenario: Scenario,
+    controller: Controller,
+    progress: bool = False,
+    perturbation: Perturbation | None = None,
+) -> SimResult:
     """One closed-loop run (module docstring)."""
     Ts = sim.Ts
     n = round(scenario.duration / Ts)
@@ -293,6 +329,7 @@ def run(sim: Simulator, scenario: Scenario, controller: Controller, progress: bo
     t_wall = time.perf_counter()
     step = FastCall(sim.step)
     wind0 = np.asarray(cfg.aero.wind, float)
+    p = (perturbation or Perturbation()).vector(len(cfg.thrusters))
     for k in range(n):
         t = k * Ts
         X[k] = x
@@ -309,20 +346,27 @@ def run(sim: Simulator, scenario: Scenario, controller: Controller, progress: bo
         c2 = time.perf_counter()
         wind = np.asarray(scenario.gust.wind, float) if scenario.gust and t >= scenario.gust.time else wind0
         WIND[k] = wind
-        x = step(x, u, t, wind)[0].copy()
+        x = step(x, u, t, wind, p)[0].copy()
         c3 = time.perf_counter()
         timing["sensors"] += c1 - c0
         timing["controller"] += c2 - c1
         timing["plant"] += c3 - c2
         if not math.isfinite(x.sum()):  # a NaN or Inf anywhere reaches the sum
             raise SimulationError(f"scenario {scenario.name!r}: the plant state became non-finite at t = {t:.4f} s")
+        if abs(x[PITCH_GUARD]) > PITCH_LIMIT or abs(x[PITCH_BODY]) > PITCH_LIMIT:
+            which = "guard" if abs(x[PITCH_GUARD]) > PITCH_LIMIT else "Aerobat (relative to its mount)"
+            raise SimulationError(
+                f"scenario {scenario.name!r}: the pitch of {which} reached "
+                f"{math.degrees(max(abs(x[PITCH_GUARD]), abs(x[PITCH_BODY]))):.0f} deg at t = {t:.4f} s, near the "
+                "ZYX Euler singularity at 90 deg: the run has left the model's chart (it has lost control)"
+            )
         if bar is not None and k % 250 == 0:
             bar.update(min(250, n - k))
     if bar is not None:
         bar.close()
     wall = time.perf_counter() - t_wall
     x3m = sim.x3_true.map(n)
-    x3 = np.array(x3m(X.T, U.T, tt[None, :], WIND.T)).T
+    x3 = np.array(x3m(X.T, U.T, tt[None, :], WIND.T, np.tile(p[:, None], (1, n)))).T
     body_idx = [co.FREE.index(i) for i in co.BODY]
     r_metric = ref.copy()
     return SimResult(

@@ -6,7 +6,9 @@ depends on Aerobat's relative pose only, so the bands' generalized forces appear
 body rows; the guard feels them through the coupling of the equations of motion.
 
 V_band = sum_j 1/2 k_j (|d_j| - l_j)^2 (DESIGN.md §3; the paper's Eq. 7 is the case of
-coincident anchors and l_j = 0), Rayleigh damping R = sum_j 1/2 c_j (d/dt |d_j|)^2.
+coincident anchors and l_j = 0), Rayleigh damping
+R = sum_j 1/2 c_j (d/dt |d_j|)^2 + 1/2 c_lat,j (|d/dt d_j|^2 - (d/dt |d_j|)^2): axial, and across
+the band (an equivalent damping, docs/model.md "Band damping"; both zero in Eq. 7).
 The length is evaluated as sqrt(d.d + eps^2) with eps = 1e-9 m so that a zero-rest-length
 band stays differentiable at |d| = 0 (an error below 1e-18 m^2 in the potential).
 """
@@ -54,10 +56,16 @@ def band_potential(cfg: Config, tree: KinematicTree, q: Any) -> ca.SX:
 def band_rayleigh(cfg: Config, tree: KinematicTree, q: Any, dq: Any) -> ca.SX:
     """Rayleigh dissipation function R(q, dq) of the bands' axial damping. [W]"""
     Rf: Any = 0
-    for band, L in zip(cfg.bands, band_lengths(cfg, tree, q), strict=True):
-        if band.damping:
-            Ldot = ca.jtimes(L, q, dq)
-            Rf = Rf + 0.5 * band.damping * Ldot**2
+    for band, d in zip(cfg.bands, band_vectors(cfg, tree, q), strict=True):
+        if not (band.damping or band.lateral_damping):
+            continue
+        L = ca.sqrt(ca.dot(d, d) + EPS_LENGTH**2)
+        dd = ca.jtimes(d, q, dq)  # relative velocity of the anchors, guard frame
+        Ldot = ca.dot(d, dd) / L
+        Rf = Rf + 0.5 * band.damping * Ldot**2
+        if band.lateral_damping:
+            # the part of dd across the band: |dd|^2 - Ldot^2 (exact for |d| >> EPS_LENGTH)
+            Rf = Rf + 0.5 * band.lateral_damping * (ca.dot(dd, dd) - Ldot**2)
     return Rf
 
 

@@ -156,7 +156,8 @@ def derive(cfg: Config) -> Model:
     G_band = ca.gradient(band_potential(cfg, tree, q), q)
     H = rnea(tree, q, dq, zero, g) + G_band
     G = rnea(tree, q, zero, zero, g) + G_band
-    Qd = -ca.gradient(band_rayleigh(cfg, tree, q, dq), dq) if any(b.damping for b in cfg.bands) else zero
+    damped = any(b.damping or b.lateral_damping for b in cfg.bands)
+    Qd = -ca.gradient(band_rayleigh(cfg, tree, q, dq), dq) if damped else zero
     B = thrust_map(cfg, tree, q, dq)
 
     F, A, Gd, U = co.FREE, co.WINGS, co.GUARD, co.BODY

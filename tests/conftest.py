@@ -30,10 +30,12 @@ def any_model(request: pytest.FixtureRequest, paper_model: Model, lumped_model: 
 
 
 def undamped(cfg: Config) -> Config:
-    """``cfg`` with every band's damping set to zero (the energy-conserving system)."""
+    """``cfg`` with every band's damping (axial and lateral) set to zero (the energy-conserving system)."""
     import dataclasses
 
-    return dataclasses.replace(cfg, bands=tuple(dataclasses.replace(b, damping=0.0) for b in cfg.bands))
+    return dataclasses.replace(
+        cfg, bands=tuple(dataclasses.replace(b, damping=0.0, lateral_damping=0.0) for b in cfg.bands)
+    )
 
 
 @pytest.fixture(params=["paper", "paper-lumped"], scope="session")

@@ -136,17 +136,20 @@ def test_band_forces_act_on_the_body_rows_only(paper_model) -> None:
 
 
 def test_band_damping_dissipates_power_minus_2R(tmp_path) -> None:
-    """With band damping c > 0, the damping force's power is dq . Q = -2 R (R is a
-    quadratic form in dq, Euler's theorem) and an undamped copy of the preset has Q = 0."""
+    """With band damping c > 0 (axial and lateral), the damping force's power is
+    dq . Q = -2 R (R is a quadratic form in dq, Euler's theorem); R is the sum of the two
+    dashpots, 1/2 c Ldot^2 + 1/2 c_lat (|d'|^2 - Ldot^2), with the anchors' relative velocity
+    d' by central differences of the band vectors (a second derivation); an undamped copy of
+    the preset has Q = 0."""
     from aerobat.config import load_config
-    from aerobat.symbolic.bands import band_rayleigh
+    from aerobat.symbolic.bands import band_rayleigh, band_vectors
     from aerobat.symbolic.model import derive
 
     f = tmp_path / "damped.toml"
     f.write_text(
         "".join(
             f"[[bands]]\nguard_anchor = [{sx * 0.06}, {sy * 0.06}, 0.06]\nbody_anchor = [0.0, {sy * 0.01}, {-sx * 0.01}]\n"
-            "stiffness = 2.5\nrest_length = 0.0309\ndamping = 0.05\n"
+            "stiffness = 2.5\nrest_length = 0.0309\ndamping = 0.05\nlateral_damping = 0.07\n"
             for sx in (1, -1)
             for sy in (1, -1)
         )
@@ -156,6 +159,7 @@ def test_band_damping_dissipates_power_minus_2R(tmp_path) -> None:
     tree = build_tree(cfg)
     q, dq = ca.SX.sym("q", 14), ca.SX.sym("dq", 14)
     R = ca.Function("R", [q, dq], [band_rayleigh(cfg, tree, q, dq)])
+    d = ca.Function("d", [q], [ca.horzcat(*band_vectors(cfg, tree, q))])
     rng = np.random.default_rng(4)
     for _ in range(5):
         qn, dqn = random_state(rng)
@@ -163,5 +167,11 @@ def test_band_damping_dissipates_power_minus_2R(tmp_path) -> None:
         r = float(R(qn, dqn))
         assert r > 0
         assert float(dqn @ Qd) == pytest.approx(-2 * r, rel=1e-12)
+        h = 1e-6
+        D0 = np.array(d(qn))
+        Dd = (np.array(d(qn + h * dqn)) - np.array(d(qn - h * dqn))) / (2 * h)
+        Ldot = np.einsum("ij,ij->j", D0, Dd) / np.linalg.norm(D0, axis=0)
+        r_closed = sum(0.5 * 0.05 * Ldot**2 + 0.5 * 0.07 * (np.einsum("ij,ij->j", Dd, Dd) - Ldot**2))
+        assert r == pytest.approx(r_closed, rel=1e-6)
     qn, dqn = random_state(rng)
     assert not np.any(np.array(derive(undamped(load_config("paper")))["damping_forces"](qn, dqn)))

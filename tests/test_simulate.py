@@ -12,7 +12,7 @@ from aerobat.config import load_config
 from aerobat.design.pipeline import DesignSpec, run_bounds, run_design
 from aerobat.design.results import metrics, write_results
 from aerobat.design.scenario import load_scenario, shipped_scenarios
-from aerobat.design.simulate import Simulator
+from aerobat.design.simulate import SimulationError, Simulator
 from aerobat.errors import ConfigError
 from aerobat.symbolic.model import derive
 
@@ -83,8 +83,8 @@ def test_closed_loop_disturbance_rate_stays_inside_the_identified_bound(hover_ru
 
 def test_hover_meets_the_requirement(hover_run, paper_design) -> None:
     """Issue 5: RMS position error <= 5 mm and RMS attitude error <= 1 deg after settling
-    (the issue's numbers), no thrust outside the limits (checked above). Measured 2.3 mm
-    and 0.54 deg on the default preset and design."""
+    (the issue's numbers), no thrust outside the limits (checked above). Measured 3.5 mm
+    and 0.45 deg on the default preset and design."""
     _, r = hover_run
     m = metrics(r, paper_design)
     assert m["rms_position_m"] <= 5e-3 and m["rms_attitude_rad"] <= np.radians(1.0)
@@ -128,6 +128,37 @@ def test_dropout_coasts_and_the_estimate_recovers(hover_run) -> None:
     w = (r.t >= r.t[back] + 1.0) & (r.t < r.t[back] + 2.0)
     e = np.linalg.norm(r.x1[w, :3] - r.ref[w, :3], axis=1)
     assert np.sqrt(np.mean(e**2)) <= 5e-3, np.sqrt(np.mean(e**2))
+
+
+def test_recover_from_10_cm_and_10_deg_off_with_everything_on(hover_run) -> None:
+    """Issue 5's recover scenario on the full model (aerodynamics, noise, latency): it starts
+    10 cm and 10 deg off in every axis and must settle to the hover requirement (5 mm, 1 deg
+    RMS) after its settle time. Without the bands' lateral damping it fails at 0.6 s
+    (docs/model.md, "Band damping"); measured 3.5 mm and 0.45 deg."""
+    sim, _ = hover_run
+    sc = load_scenario("recover")
+    r = sim.run(sc)
+    assert np.abs(r.x1[0] - r.ref[0]).min() >= 0.1 - 1e-12
+    m = metrics(r, sim.design)
+    assert m["rms_position_m"] <= 5e-3 and m["rms_attitude_rad"] <= np.radians(1.0), m
+    assert np.all(r.u >= r.f_min - 1e-9) and np.all(r.u <= r.f_max + 1e-9)
+
+
+def test_gust_is_rejected_and_a_lost_run_says_why(hover_run) -> None:
+    """The shipped gust (0.25 m/s along x at 5 s) is rejected: in the second 2-3 s after the
+    step the position error is back under the hover bound. A gust the model cannot take
+    (1 m/s: Aerobat pitches back past 80 deg in its bands) stops the run with a message that
+    names the ZYX singularity, not with a NaN."""
+    sim, _ = hover_run
+    sc = dataclasses.replace(load_scenario("gust"), duration=8.0)
+    r = sim.run(sc)
+    assert r.scenario.gust is not None and r.scenario.gust.wind[0] > 0
+    w = (r.t >= 7.0) & (r.t < 8.0)
+    e = np.linalg.norm(r.x1[w, :3] - r.ref[w, :3], axis=1)
+    assert np.sqrt(np.mean(e**2)) <= 5e-3, np.sqrt(np.mean(e**2))
+    strong = dataclasses.replace(sc, gust=dataclasses.replace(sc.gust, wind=(1.0, 0.0, 0.0)))
+    with pytest.raises(SimulationError, match="ZYX Euler singularity"):
+        sim.run(strong)
 
 
 def test_integration_step_is_converged(paper_model, paper_design) -> None:
