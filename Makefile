@@ -30,6 +30,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/design.py
 	$(PY) benchmarks/simulate.py
 	$(PY) benchmarks/codegen.py
+	$(PY) benchmarks/sweep.py
 
 clean:
 	rm -rf build .pytest_cache

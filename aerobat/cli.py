@@ -113,11 +113,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="component folder (replaced atomically)")
 
     p = sub.add_parser(
+        "sweep",
+        help="Monte Carlo robustness of the closed loop over uncertain parameters, on Dask",
+        description="Run one closed-loop simulation per parameter draw of the uncertainty spec on Dask: a "
+        "LocalCluster on this machine's cores by default, or the cluster at --scheduler. Writes runs.csv (one row "
+        "per draw), summary.json, histograms.png and influence.png into OUT; re-running on the same OUT resumes "
+        "without redoing finished draws.",
+    )
+    _add_model_design_args(p)
+    p.add_argument(
+        "--spec", type=Path, metavar="FILE", help="uncertainty spec TOML (default: the shipped default.toml)"
+    )
+    p.add_argument("--samples", type=int, metavar="N", help="number of draws (overrides the spec's)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--workers", type=int, metavar="N", help="LocalCluster workers (default: the CPU count)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="sweep folder (resumed if it exists)")
+
+    p = sub.add_parser(
         "demo",
         help="run the whole pipeline on the default preset into ./build",
         description="Run every implemented stage on a preset (default: paper) into OUT (default ./build). "
         "Stages so far: derive (with the aerodynamic plant), the gait's cycle-mean force, bounds, observer design, "
-        "the C component (OUT/firmware/), closed-loop simulation of the hover and recover scenarios (OUT/results/).",
+        "the C component (OUT/firmware/), closed-loop simulation of the hover and recover scenarios (OUT/results/), "
+        "and a small Monte Carlo sweep on a Dask LocalCluster (OUT/sweep/).",
     )
     _add_config_args(p)
     p.add_argument("--out", type=Path, default=Path("build"), metavar="DIR", help="build folder (default ./build)")
@@ -290,6 +308,41 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _sweep(
+    model_dir: Path, design: dict, spec_file: Path | None, samples: int | None, args: argparse.Namespace
+) -> dict:
+    import dataclasses
+
+    from aerobat.design.sweep import format_summary, load_spec, run_sweep
+
+    spec = load_spec(spec_file)
+    if samples is not None:
+        if samples < 1:
+            raise ConfigError([f"--samples {samples}: must be >= 1"])
+        spec = dataclasses.replace(spec, samples=samples)
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        raise ConfigError([f"--workers {workers}: must be >= 1"])
+    r = run_sweep(
+        model_dir,
+        design,
+        spec,
+        args.out if args.command == "sweep" else args.out / "sweep",
+        scheduler=getattr(args, "scheduler", None),
+        workers=workers,
+        progress=sys.stderr.isatty(),
+    )
+    print(format_summary(r.summary))
+    print(f"  {r.computed} draws run now, {len(r.rows) - r.computed} found done")
+    return r.summary
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    _sweep(args.model, _read_json(args.design, "design"), args.spec, args.samples, args)
+    print(f"wrote {args.out}/ (runs.csv, sweep.json, summary.json, histograms.png, influence.png)")
+    return EXIT_OK
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from aerobat.summary import aero_summary
 
@@ -313,6 +366,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
             _simulate(model, d, name, "python", args.out / "results" / name, sim)
         except SimulationError as exc:  # a finding about the model, reported, not a crash of the demo
             print(f"simulate {name}: FAILED: {exc} (known limitation, see README 'Status')")
+    import shutil
+
+    print("== sweep")
+    shutil.rmtree(args.out / "sweep", ignore_errors=True)  # the demo starts its sweep afresh
+    _sweep(args.out, d, None, 24, args)
+    print(f"wrote {args.out}/sweep/ (runs.csv, summary.json, histograms.png, influence.png)")
     return EXIT_OK
 
 
@@ -333,6 +392,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_codegen(args)
         if args.command == "simulate":
             return _cmd_simulate(args)
+        if args.command == "sweep":
+            return _cmd_sweep(args)
         if args.command == "demo":
             return _cmd_demo(args)
     except ConfigError as exc:

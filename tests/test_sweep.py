@@ -1,0 +1,132 @@
+"""Monte Carlo sweeps on Dask (design/sweep.py, ``aerobat sweep``): a real LocalCluster."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from aerobat.cli import main
+from aerobat.design.sweep import (
+    Distribution,
+    SweepError,
+    SweepSpec,
+    draw,
+    load_spec,
+    read_runs,
+    run_sweep,
+    spec_from_dict,
+    wilson,
+)
+from aerobat.errors import ConfigError
+from aerobat.symbolic.model import save_model
+
+
+@pytest.fixture(scope="module")
+def saved(paper_model, paper_design, tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep-model")
+    save_model(paper_model, d)
+    (d / "design.json").write_text(json.dumps(paper_design))
+    return d, paper_design
+
+
+def _small(samples: int, **params) -> SweepSpec:
+    p = {"aero_scale": Distribution("uniform", 0.9, 1.1), "mocap_latency": Distribution("uniform", 0.003, 0.006)}
+    p.update(params)
+    return SweepSpec(scenario="hover", duration=3.5, samples=samples, seed=7, parameters=p)
+
+
+def test_shipped_spec_loads_and_bad_specs_name_the_offending_value(tmp_path) -> None:
+    spec = load_spec()
+    assert spec.samples >= 1 and "aero_scale" in spec.parameters
+    with pytest.raises(ConfigError) as e:
+        spec_from_dict(
+            {
+                "samples": 0,
+                "parameters": {"guard_mass": {"uniform": [0.06, 0.08]}, "aero_scale": {"uniform": [1.2, 0.8]}},
+                "degradation": {"probability": 2.0},
+                "colour": "red",
+            }
+        )
+    msg = str(e.value)
+    assert "samples = 0" in msg and "parametric plant" in msg and "lo <= hi" in msg
+    assert "degradation.probability = 2.0" in msg and "colour: unknown key" in msg
+    f = tmp_path / "bad.toml"
+    f.write_text("samples = [")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_spec(f)
+
+
+def test_draws_are_reproducible_and_independent_of_order() -> None:
+    spec = load_spec()
+    a = [draw(spec, i, 6) for i in range(10)]
+    b = [draw(spec, i, 6) for i in reversed(range(10))][::-1]
+    assert a == b
+    assert a[0] != a[1]
+    other = draw(dataclasses.replace(spec, seed=spec.seed + 1), 0, 6)
+    assert other != a[0]
+    # the spec's ranges hold; 'degradation' scales exactly one thruster by 0.7-0.9 on top
+    lat = np.array([d["mocap_latency"] for d in a])
+    assert np.all((lat >= 0.002) & (lat <= 0.010))
+
+
+def test_wilson_interval_matches_the_closed_form() -> None:
+    """Wilson (1927) score interval, 95 %: 0/10 -> [0, 0.2775], 5/10 -> [0.2366, 0.7634]
+    (Brown, Cai and DasGupta 2001, Table values)."""
+    lo, hi = wilson(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
+    lo, hi = wilson(5, 10)
+    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
+
+
+def test_local_cluster_sweep_resumes_and_is_reproducible(saved, tmp_path) -> None:
+    """A real LocalCluster (2 workers). Interrupted after 2 of 3 draws, the sweep resumes
+    and runs only the third; the rows equal a fresh 1-worker run of the same spec (the
+    draws and the noise are seeded per draw, the workers load the same model)."""
+    d, design = saved
+    spec = _small(3)
+    out = tmp_path / "a"
+    first = run_sweep(d, design, spec, out, workers=2, progress=False, stop_after=2)
+    assert first.computed == 2 and len(read_runs(out / "runs.csv")) == 2
+    with (out / "runs.csv").open("a") as f:  # an interruption in the middle of writing a row
+        f.write("2,ok,,0.9")
+    second = run_sweep(d, design, spec, out, workers=2, progress=False)
+    assert second.computed == 1 and [r["index"] for r in second.rows] == [0, 1, 2]
+    assert all(r["status"] == "ok" for r in second.rows), [r["error"] for r in second.rows]
+    fresh = run_sweep(d, design, spec, tmp_path / "b", workers=1, progress=False)
+    for r1, r2 in zip(second.rows, fresh.rows, strict=True):
+        for k in ("aero_scale", "mocap_latency", "rms_position_m", "rms_attitude_rad", "peak_position_m"):
+            assert r1[k] == pytest.approx(r2[k], rel=1e-9, abs=1e-15), k
+    s = json.loads((out / "summary.json").read_text())
+    assert s["samples"] == 3 and 0 <= s["success"]["wilson95"][0] <= s["success"]["wilson95"][1] <= 1
+    assert (out / "histograms.png").stat().st_size > 10_000 and (out / "influence.png").stat().st_size > 5_000
+    # another spec on the same folder is refused, not mixed in
+    with pytest.raises(SweepError, match="another spec"):
+        run_sweep(d, design, dataclasses.replace(spec, seed=8), out, workers=1, progress=False)
+
+
+def test_a_lost_draw_is_recorded_with_its_parameters_and_the_cli_runs(saved, tmp_path, capsys) -> None:
+    """Initial attitude offsets of 83 deg: every draw leaves the model's chart at once; each is
+    a row with status 'lost', its parameters and the error, counted in the summary."""
+    d, _ = saved
+    spec = tmp_path / "lost.toml"
+    spec.write_text(
+        'scenario = "hover"\nduration = 3.5\nsamples = 2\nseed = 1\n'
+        "[parameters]\ninitial_offset_attitude = 1.45\naero_scale = { uniform = [0.9, 1.1] }\n"
+    )
+    out = tmp_path / "lost"
+    rc = main(["sweep", "--model", str(d), "--design", str(d / "design.json"), "--spec", str(spec), "--out", str(out)])
+    assert rc == 0
+    rows = read_runs(out / "runs.csv")
+    assert [r["status"] for r in rows] == ["lost", "lost"]
+    assert all(
+        "ZYX" in r["error"] and r["initial_offset_pitch"] == 1.45 and 0.9 <= r["aero_scale"] <= 1.1 for r in rows
+    )
+    s = json.loads((out / "summary.json").read_text())
+    assert s["lost"] == 2 and s["success"]["meets_requirement"] == 0 and len(s["failures"]) == 2
+    assert "2 lost control" in capsys.readouterr().out
+    assert (
+        main(["sweep", "--model", str(d), "--design", str(d / "design.json"), "--samples", "0", "--out", str(out)]) == 2
+    )
