@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import tomllib
 import warnings
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -41,29 +41,117 @@ from aerobat.symbolic.model import Model
 
 @dataclass(frozen=True)
 class DesignSpec:
-    """What the design must meet (SI). sample_time: firmware control period [s];
-    decay: minimum observer decay rate [1/s]; radius_factor: pole radius as a fraction of
-    1/sample_time (0.2: DESIGN.md §6); disk_radius: discrete poles within |z| <= this;
-    noise_position, noise_attitude: measurement noise amplitudes [m, rad]; G_margin:
-    factor on the identified peak |G|; tilt: hover envelope |roll|, |pitch| [rad];
-    inertia_uncertainty: relative, on the guard's mass and inertia; G_method: 'held_body'
-    or 'free_body' (bounds.py); position_bandwidth, attitude_bandwidth: the LQR loops'
-    natural frequencies [rad/s] (q_p = w^4, q_d = 0, r = 1: K_p = w^2, K_d = sqrt 2 w);
-    thrust_uncertainty: relative thrust-coefficient error the closed loop must tolerate."""
+    """What the design must meet (SI), from a spec TOML file (every key optional). Each
+    field's meaning, unit and valid range is in its metadata (docs/configuration.md is
+    generated from it); ``__post_init__`` enforces the ranges."""
 
-    sample_time: float = 0.002
-    decay: float = 2.0
-    radius_factor: float = 0.2
-    disk_radius: float = 0.97
-    noise_position: float = 3e-4
-    noise_attitude: float = 0.0035
-    G_margin: float = 1.2
-    tilt: float = 0.3
-    inertia_uncertainty: float = 0.1
-    G_method: str = "free_body"
-    position_bandwidth: float = 4.0
-    attitude_bandwidth: float = 10.0
-    thrust_uncertainty: float = 0.3
+    sample_time: float = field(
+        default=0.002,
+        metadata={
+            "doc": "firmware control period T_s; the discrete observer is designed and certified at it",
+            "unit": "s",
+            "check": "(0, 0.1)",
+        },
+    )
+    decay: float = field(
+        default=2.0,
+        metadata={
+            "doc": "minimum decay rate of the observer error (alpha-stability)",
+            "unit": "1/s",
+            "check": "> 0 and < radius_factor / sample_time",
+        },
+    )
+    radius_factor: float = field(
+        default=0.2,
+        metadata={
+            "doc": "largest continuous observer pole |s| as a fraction of 1/sample_time (0.2: DESIGN.md §6); "
+            "half of it is the channel's reference bandwidth (scaling)",
+            "unit": "",
+            "check": "(0, 1]",
+        },
+    )
+    disk_radius: float = field(
+        default=0.97,
+        metadata={"doc": "the discrete observer's poles lie within |z| <= this", "unit": "", "check": "(0, 1)"},
+    )
+    noise_position: float = field(
+        default=3e-4,
+        metadata={
+            "doc": "bound on the position measurement noise that the observer certificate covers",
+            "unit": "m",
+            "check": ">= 0",
+        },
+    )
+    noise_attitude: float = field(
+        default=0.0035,
+        metadata={
+            "doc": "bound on the attitude measurement noise that the observer certificate covers",
+            "unit": "rad",
+            "check": ">= 0",
+        },
+    )
+    G_margin: float = field(
+        default=1.2,
+        metadata={
+            "doc": "factor on the identified peak |G| = |dx_3/dt|: the design's G_bar = G_margin x peak",
+            "unit": "",
+            "check": ">= 1",
+        },
+    )
+    tilt: float = field(
+        default=0.3,
+        metadata={
+            "doc": "hover envelope |roll|, |pitch| over which the range of g_3 is sampled; also the tilt limit "
+            "of the cascaded law",
+            "unit": "rad",
+            "check": "(0, 1.2)",
+        },
+    )
+    inertia_uncertainty: float = field(
+        default=0.1,
+        metadata={
+            "doc": "relative uncertainty of the guard's mass and inertia, widening the range of g_3",
+            "unit": "",
+            "check": ">= 0",
+        },
+    )
+    G_method: str = field(
+        default="free_body",
+        metadata={
+            "doc": "how |G| is identified (bounds.py): 'free_body', guard held and Aerobat free in its bands "
+            "(the trim is then refined on the free body's periodic orbit), or 'held_body', guard and Aerobat "
+            "held at the trim",
+            "unit": "",
+            "check": "one of held_body, free_body",
+        },
+    )
+    position_bandwidth: float = field(
+        default=4.0,
+        metadata={
+            "doc": "natural frequency w of the position loops: LQR with q_p = w^4, q_d = 0, r = 1, "
+            "so K_p = w^2, K_d = sqrt(2) w",
+            "unit": "rad/s",
+            "check": "> 0",
+        },
+    )
+    attitude_bandwidth: float = field(
+        default=10.0,
+        metadata={
+            "doc": "the same for the attitude loops; a quarter of it is the bandwidth of the low-pass filter "
+            "of the disturbance estimate used in the compensation (onboard.py)",
+            "unit": "rad/s",
+            "check": "> 0",
+        },
+    )
+    thrust_uncertainty: float = field(
+        default=0.3,
+        metadata={
+            "doc": "relative thrust-coefficient error at which the closed loop with the observer must stay "
+            "stable (checked at 1 - this, 1, 1 + this)",
+            "unit": "",
+            "check": "[0, 1)",
+        },
+    )
 
     def __post_init__(self) -> None:
         p = []
@@ -73,7 +161,7 @@ class DesignSpec:
             p.append(f"decay = {self.decay!r}: must be > 0 1/s")
         if not 0 < self.radius_factor <= 1:
             p.append(f"radius_factor = {self.radius_factor!r}: must be in (0, 1]")
-        elif not self.decay < self.radius_factor / self.sample_time:
+        elif 0 < self.sample_time < 0.1 and not self.decay < self.radius_factor / self.sample_time:
             p.append(
                 f"decay = {self.decay!r}: must be below the pole radius {self.radius_factor / self.sample_time:g} 1/s"
             )

@@ -34,50 +34,174 @@ AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 @dataclass(frozen=True)
 class SensorSpec:
-    mocap_rate: float = 240.0
-    mocap_latency: float = 0.005
-    mocap_noise_position: float = 3e-4
-    mocap_timeout: float = 0.015
-    mocap_loss_probability: float = 0.0
-    imu_rate: float = 500.0
-    imu_noise_attitude: float = 0.0035
-    imu_noise_rate: float = 0.01
-    imu_bias_attitude: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    imu_bias_rate: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    noise: bool = True
-    seed: int = 0
+    """The sensor models (module docstring); the TOML table ``[sensors]``."""
+
+    mocap_rate: float = field(
+        default=240.0, metadata={"doc": "motion-capture frame rate", "unit": "Hz", "check": "> 0"}
+    )
+    mocap_latency: float = field(
+        default=0.005,
+        metadata={
+            "doc": "delay from a frame's exposure to its arrival at the controller",
+            "unit": "s",
+            "check": ">= 0",
+        },
+    )
+    mocap_noise_position: float = field(
+        default=3e-4,
+        metadata={
+            "doc": "motion-capture position noise, uniform within +- this on each axis, one draw per frame",
+            "unit": "m",
+            "check": ">= 0",
+        },
+    )
+    mocap_timeout: float = field(
+        default=0.015,
+        metadata={
+            "doc": "the position channels are marked invalid (the observer coasts) while the latest frame "
+            "received is older than mocap_latency + this",
+            "unit": "s",
+            "check": "> 0",
+        },
+    )
+    mocap_loss_probability: float = field(
+        default=0.0,
+        metadata={
+            "doc": "probability that a frame is lost, independently per frame (on top of the scheduled dropouts)",
+            "unit": "",
+            "check": "[0, 1)",
+        },
+    )
+    imu_rate: float = field(
+        default=500.0,
+        metadata={"doc": "IMU sample rate (attitude and body rates)", "unit": "Hz", "check": "> 0"},
+    )
+    imu_noise_attitude: float = field(
+        default=0.0035,
+        metadata={
+            "doc": "attitude noise (the flight controller's own attitude filter), uniform within +- this per angle",
+            "unit": "rad",
+            "check": ">= 0",
+        },
+    )
+    imu_noise_rate: float = field(
+        default=0.01,
+        metadata={
+            "doc": "gyro noise, uniform within +- this per axis (the body rates are logged; the onboard law "
+            "does not use them)",
+            "unit": "rad/s",
+            "check": ">= 0",
+        },
+    )
+    imu_bias_attitude: tuple[float, float, float] = field(
+        default=(0.0, 0.0, 0.0),
+        metadata={"doc": "constant bias of the measured roll, pitch, yaw", "unit": "rad", "check": ""},
+    )
+    imu_bias_rate: tuple[float, float, float] = field(
+        default=(0.0, 0.0, 0.0),
+        metadata={"doc": "constant bias of the measured body rates", "unit": "rad/s", "check": ""},
+    )
+    noise: bool = field(
+        default=True,
+        metadata={
+            "doc": "false switches every noise and bias off (scheduled dropouts and random frame losses stay)",
+            "unit": "",
+            "check": "",
+        },
+    )
+    seed: int = field(
+        default=0,
+        metadata={"doc": "seed of the random draws (noise, frame losses)", "unit": "", "check": ""},
+    )
 
 
 @dataclass(frozen=True)
 class ReferenceStep:
-    time: float
-    axis: str
-    value: float  # [m or rad], relative to the hover reference
+    """A step of the reference on one axis (the TOML array ``reference_steps``)."""
+
+    time: float = field(metadata={"doc": "when the step happens", "unit": "s", "check": "[0, duration)"})
+    axis: str = field(
+        metadata={
+            "doc": "the guard coordinate that steps (the cascaded law of the paper's thruster layout chooses "
+            "roll and pitch itself and ignores their reference)",
+            "unit": "",
+            "check": "one of " + ", ".join(AXES),
+        }
+    )
+    value: float = field(
+        metadata={
+            "doc": "size of the step, added to the hover reference (steps on one axis add up)",
+            "unit": "m or rad",
+            "check": "",
+        }
+    )
 
 
 @dataclass(frozen=True)
 class Dropout:
-    start: float
-    duration: float
+    """A scheduled motion-capture outage (the TOML array ``dropouts``)."""
+
+    start: float = field(metadata={"doc": "start of the outage", "unit": "s", "check": ">= 0"})
+    duration: float = field(
+        metadata={"doc": "length of the outage: every frame in it is lost", "unit": "s", "check": "> 0"}
+    )
 
 
 @dataclass(frozen=True)
 class Gust:
-    time: float
-    wind: tuple[float, float, float]  # world frame [m/s], a step at ``time``
+    """A wind step (the TOML table ``gust``)."""
+
+    time: float = field(metadata={"doc": "when the wind steps", "unit": "s", "check": ""})
+    wind: tuple[float, float, float] = field(
+        metadata={
+            "doc": "uniform wind, world frame, from gust.time on (it replaces the configuration's aero.wind)",
+            "unit": "m/s",
+            "check": "",
+        }
+    )
 
 
 @dataclass(frozen=True)
 class Scenario:
-    name: str
-    description: str = ""
-    duration: float = 20.0
-    settle_time: float = 3.0
-    initial_offset: tuple[float, ...] = (0.0,) * 6
-    reference_steps: tuple[ReferenceStep, ...] = ()
-    dropouts: tuple[Dropout, ...] = ()
-    gust: Gust | None = None
-    sensors: SensorSpec = field(default_factory=SensorSpec)
+    """A simulation scenario (module docstring); one TOML file."""
+
+    name: str = field(
+        metadata={
+            "doc": "scenario name (names the results); a file that does not set it is named by its stem",
+            "unit": "",
+            "check": "",
+            "default_doc": "the file's stem",
+        }
+    )
+    description: str = field(default="", metadata={"doc": "one-line description", "unit": "", "check": ""})
+    duration: float = field(default=20.0, metadata={"doc": "simulated time", "unit": "s", "check": "(0, 600]"})
+    settle_time: float = field(
+        default=3.0,
+        metadata={
+            "doc": "the metrics (RMS, peak and mean error) are taken after this time",
+            "unit": "s",
+            "check": "[0, duration)",
+        },
+    )
+    initial_offset: tuple[float, ...] = field(
+        default=(0.0,) * 6,
+        metadata={
+            "doc": "the guard's pose at t = 0 relative to the hover trim: x, y, z, roll, pitch, yaw",
+            "unit": "m, rad",
+            "check": "6 entries",
+        },
+    )
+    reference_steps: tuple[ReferenceStep, ...] = field(
+        default=(), metadata={"doc": "steps of the reference (array of tables)", "unit": "", "check": ""}
+    )
+    dropouts: tuple[Dropout, ...] = field(
+        default=(), metadata={"doc": "scheduled motion-capture outages (array of tables)", "unit": "", "check": ""}
+    )
+    gust: Gust | None = field(default=None, metadata={"doc": "a wind step", "unit": "", "check": ""})
+    sensors: SensorSpec = field(
+        default_factory=SensorSpec,
+        metadata={"doc": "the motion-capture and IMU models", "unit": "", "check": ""},
+    )
 
     def check(self) -> None:
         p: list[str] = []

@@ -1,0 +1,475 @@
+"""The configuration reference, generated from the schemas so that it cannot drift.
+
+``python -m aerobat.reference`` writes ``docs/configuration.md``; ``--check`` exits
+with status 1 (and a diff) when the committed file differs from what the schemas give.
+
+Sources, each read as data and never restated here:
+
+- the model configuration (presets, ``--config`` files): the frozen dataclasses of
+  :mod:`aerobat.config`, whose fields carry ``{doc, unit, check}`` metadata; the values
+  come from the shipped presets (``aerobat/presets/*.toml``), the default preset being
+  the one :func:`aerobat.config.load_config` picks when given none;
+- the simulation scenarios: :class:`aerobat.design.scenario.Scenario` and its tables, with
+  their field metadata and the shipped scenarios (``aerobat/scenarios/*.toml``);
+- the design spec: :class:`aerobat.design.pipeline.DesignSpec` and its field metadata.
+
+Every field must carry a non-empty ``doc`` in its metadata: :func:`field_docs` raises
+:class:`SchemaDocError` otherwise, so a new field without documentation fails the tests.
+The checks of :mod:`aerobat.config` are tokens that its validator interprets; they are
+rendered to text by :data:`CONFIG_CHECKS` (an unknown token raises too). The scenario and
+design-spec metadata state their valid range as text; ``tests/test_reference.py``
+checks each stated range against the validators. The rules that involve several fields
+of the configuration are listed in :data:`CONFIG_CROSS_RULES`, each tested the same way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import difflib
+import json
+import sys
+import tomllib
+import types
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Union, get_args, get_origin, get_type_hints
+
+from aerobat import config as cfgmod
+from aerobat.config import Config, load_config, preset_names, preset_text
+from aerobat.design.pipeline import DesignSpec
+from aerobat.design.scenario import Scenario, shipped_scenarios
+
+#: where the generated reference lives (the repository's docs/ folder)
+DOC_PATH = Path(__file__).resolve().parents[1] / "docs" / "configuration.md"
+
+MISSING: Any = dataclasses.MISSING
+
+
+class SchemaDocError(Exception):
+    """A schema field without documentation, or with a type or check the generator cannot render."""
+
+
+#: how the check tokens of :mod:`aerobat.config` read (``_build_value`` interprets them)
+CONFIG_CHECKS: dict[str, str] = {
+    cfgmod.FINITE: "finite",
+    cfgmod.POSITIVE: "> 0",
+    cfgmod.NONNEGATIVE: ">= 0",
+    cfgmod.UNIT_OR_NONZERO: "non-zero (normalised to unit length on load)",
+    cfgmod.SPD_INERTIA: "symmetric positive definite, principal moments satisfying the triangle inequality",
+    cfgmod.HARMONICS: "[1, 64]",
+    cfgmod.STRIPS: "[1, 32]",
+    cfgmod.AERO_MODEL: "one of " + ", ".join(cfgmod.AERO_MODELS),
+}
+
+#: rules of the configuration that involve several fields (``check_fields`` and
+#: ``_check_whole`` in :mod:`aerobat.config`), by the path they are reported at
+CONFIG_CROSS_RULES: dict[str, str] = {
+    "bands": "at least one band",
+    "thrusters": "at least one thruster",
+    "thrusters[].name": "unique among the thrusters",
+    "thrusters[].f_min": "<= f_max of the same thruster",
+    "wing.shoulder": "y >= 0 (the left shoulder; the right one is its mirror image)",
+    "aero.wagner_psi1": "wagner_psi1 + wagner_psi2 < 1 (Phi(0) = 1 - psi_1 - psi_2 > 0)",
+}
+
+
+@dataclass(frozen=True)
+class FieldDoc:
+    """One documented field. ``path`` is its TOML path (``bands[].stiffness``); ``kind``
+    'value', 'table' or 'array' (of tables); ``default`` the dataclass default or MISSING."""
+
+    path: str
+    kind: str
+    type: str
+    unit: str
+    rule: str
+    doc: str
+    default: Any
+    default_doc: str = ""
+
+
+def _is_dataclass_type(tp: Any) -> bool:
+    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def _optional_of(tp: Any) -> Any:
+    """X for ``X | None`` (else None)."""
+    if get_origin(tp) in (Union, types.UnionType):
+        args = [a for a in get_args(tp) if a is not type(None)]
+        if len(args) == 1 and len(get_args(tp)) == 2:
+            return args[0]
+    return None
+
+
+def _array_item(tp: Any) -> Any:
+    """X for ``tuple[X, ...]`` (else None)."""
+    if get_origin(tp) is tuple and get_args(tp)[1:] == (Ellipsis,):
+        return get_args(tp)[0]
+    return None
+
+
+def type_name(tp: Any) -> str:
+    """How a field's type reads in TOML terms."""
+    scalars = {float: "float", int: "int", str: "string", bool: "bool"}
+    if tp in scalars:
+        return scalars[tp]
+    if tp == cfgmod.Mat3:
+        return "3 floats (the diagonal) or a 3x3 array"
+    if get_origin(tp) is tuple and get_args(tp) and all(a is float for a in get_args(tp)):
+        return f"{len(get_args(tp))} floats"
+    item = _array_item(tp)
+    if item is not None:
+        if _is_dataclass_type(item):
+            return "array of tables"
+        if item in scalars:
+            return f"array of {scalars[item]}s"
+    if _is_dataclass_type(tp):
+        return "table"
+    if _is_dataclass_type(_optional_of(tp)):
+        return "table"
+    raise SchemaDocError(f"type {tp!r}: the reference generator does not know how to describe it")
+
+
+def config_rule(check: str, tp: Any) -> str:
+    """The text of a :mod:`aerobat.config` check token for a field of type ``tp``."""
+    if _is_dataclass_type(tp) or _array_item(tp) is not None:
+        return ""
+    if tp is str and check != cfgmod.AERO_MODEL:
+        return "any string"
+    if check not in CONFIG_CHECKS:
+        raise SchemaDocError(f"check {check!r}: not in aerobat.reference.CONFIG_CHECKS")
+    if tp == cfgmod.Vec3 and check == cfgmod.FINITE:
+        return "finite"
+    return CONFIG_CHECKS[check]
+
+
+def text_rule(check: str, tp: Any) -> str:
+    """Scenario and design-spec checks are already text."""
+    return check
+
+
+def field_docs(
+    cls: type, prefix: str = "", rule: Callable[[str, Any], str] = text_rule, default_check: str = ""
+) -> list[FieldDoc]:
+    """Every field of dataclass ``cls`` and of the tables it contains, depth first.
+
+    Raises
+    ------
+    SchemaDocError
+        a field has no ``doc`` in its metadata (or a type or check that cannot be rendered).
+    """
+    if not _is_dataclass_type(cls):
+        raise SchemaDocError(f"{cls!r} is not a dataclass")
+    hints = get_type_hints(cls)
+    out: list[FieldDoc] = []
+    for f in dataclasses.fields(cls):
+        path = f"{prefix}{f.name}"
+        md = f.metadata
+        doc = md.get("doc", "")
+        if not isinstance(doc, str) or not doc.strip():
+            raise SchemaDocError(
+                f"{cls.__module__}.{cls.__qualname__}.{f.name} (TOML {path!r}): no 'doc' in the field metadata; "
+                'document it with metadata={"doc": ..., "unit": ..., "check": ...}'
+            )
+        tp = hints[f.name]
+        item, opt = _array_item(tp), _optional_of(tp)
+        if _is_dataclass_type(item):
+            kind, child, child_prefix = "array", item, f"{path}[]."
+        elif _is_dataclass_type(tp) or _is_dataclass_type(opt):
+            kind, child, child_prefix = "table", tp if _is_dataclass_type(tp) else opt, f"{path}."
+        else:
+            kind, child, child_prefix = "value", None, ""
+        default, factory = f.default, f.default_factory
+        if default is MISSING and callable(factory):
+            default = factory()
+        out.append(
+            FieldDoc(
+                path=path,
+                kind=kind,
+                type=type_name(tp),
+                unit=str(md.get("unit", "")),
+                rule=rule(str(md.get("check", default_check)), tp),
+                doc=doc.strip(),
+                default=default,
+                default_doc=str(md.get("default_doc", "")),
+            )
+        )
+        if child is not None:
+            out += field_docs(child, child_prefix, rule, default_check)
+    return out
+
+
+def config_field_docs() -> list[FieldDoc]:
+    """The model configuration's fields, with the cross-field rules added to their rules."""
+    rows = field_docs(Config, rule=config_rule, default_check=cfgmod.FINITE)
+    paths = {r.path for r in rows}
+    unknown = set(CONFIG_CROSS_RULES) - paths
+    if unknown:
+        raise SchemaDocError(f"CONFIG_CROSS_RULES names paths that are not in the schema: {sorted(unknown)}")
+    return [
+        dataclasses.replace(r, rule="; ".join(x for x in (r.rule, CONFIG_CROSS_RULES[r.path]) if x))
+        if r.path in CONFIG_CROSS_RULES
+        else r
+        for r in rows
+    ]
+
+
+# --- values --------------------------------------------------------------------------
+
+
+def lookup(raw: dict[str, Any], path: str) -> tuple[list[Any], bool]:
+    """The values at TOML ``path`` in a parsed file: (values, inside an array of tables).
+    Outside arrays the list has at most one entry (none: the file does not set it)."""
+    nodes: list[Any] = [raw]
+    in_array = False
+    for tok in path.split("."):
+        nxt: list[Any] = []
+        name = tok[:-2] if tok.endswith("[]") else tok
+        for n in nodes:
+            if isinstance(n, dict) and name in n:
+                if tok.endswith("[]"):
+                    nxt += list(n[name]) if isinstance(n[name], list) else []
+                else:
+                    nxt.append(n[name])
+        in_array = in_array or tok.endswith("[]")
+        nodes = nxt
+    return nodes, in_array
+
+
+def toml_value(v: Any) -> str:
+    """A value as it is written in TOML."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + "}"
+    if v is None:
+        return "none"
+    return repr(v)
+
+
+def _code(v: Any) -> str:
+    return f"`{toml_value(v)}`"
+
+
+def _entries(n: int) -> str:
+    return f"{n} {'entry' if n == 1 else 'entries'}"
+
+
+def _values_cell(values: list[Any], in_array: bool, kind: str) -> str:
+    if kind == "array":
+        return _entries(len(values[0])) if values else ""
+    if kind == "table" or not values:
+        return ""
+    if not in_array:
+        return _code(values[0])
+    if len(values) > 1 and all(v == values[0] for v in values):
+        return f"{_code(values[0])} (each of {len(values)})"
+    return "<br>".join(f"[{i}] {_code(v)}" for i, v in enumerate(values))
+
+
+def _default_cell(r: FieldDoc) -> str:
+    if r.default_doc:
+        return r.default_doc
+    if r.default is MISSING:
+        return "required"
+    if r.kind == "table" and r.default is not None:
+        return ""
+    return _code(r.default)
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def _unit(u: str) -> str:
+    return u or "—"
+
+
+def _rule(r: str) -> str:
+    return r or "—"
+
+
+def _key(r: FieldDoc) -> str:
+    return f"`{r.path}`"
+
+
+# --- the document --------------------------------------------------------------------
+
+_INTRO = """\
+# Configuration reference
+
+*Generated by `python -m aerobat.reference` from the schemas: do not edit by hand.
+`python -m aerobat.reference --check` (run by `tests/test_reference.py`) fails when this
+file is out of date.*
+
+Three kinds of TOML file feed the toolbox:
+
+1. the **model configuration** (`aerobat derive --preset NAME --config FILE`): a shipped
+   preset, optionally overridden by a user file (schema: `aerobat/config.py`);
+2. a **scenario** (`aerobat simulate --scenario NAME|FILE`; schema: `design/scenario.py`);
+3. a **design spec** (`aerobat design --spec FILE`; schema: `DesignSpec` in
+   `design/pipeline.py`).
+
+Every number is SI. *valid*: what the loader accepts — `> 0`, `>= 0`, or an interval
+(`[a, b)`: a included, b excluded); "—" means not checked. *default*: the value used
+when the file does not set the key ("required": it must be set)."""
+
+_CONFIG_INTRO = """\
+## 1. Model configuration
+
+A preset (`aerobat/presets/*.toml`) sets every key. A user file given with `--config`
+has the same layout and overrides the preset key by key: tables are merged, arrays of
+tables (`[[bands]]`, `[[thrusters]]`) are replaced whole. Its top-level key
+`preset = "NAME"` (a user file only) names the base preset; without it the base is
+`{default}`. Unknown keys are rejected, and every invalid value is reported at once
+(`guard.mass = -0.07: must be > 0 kg`) before anything is derived.
+
+Columns `{default}` and the other presets: the values the shipped presets set ("=": the
+same as `{default}`); a preset that leaves an optional key out gets the schema default
+(*type* column). In arrays of tables, `[i]` is the entry's index."""
+
+_SCENARIO_INTRO = """\
+## 2. Scenarios
+
+A scenario file sets any of these keys (the rest keep their defaults). Sensor models:
+the module docstring of `design/scenario.py`. *shipped*: the values the shipped scenarios
+(`aerobat/scenarios/*.toml`) set."""
+
+_SPEC_INTRO = """\
+## 3. Design spec
+
+A design spec file sets any of these top-level keys (the rest keep their defaults);
+unknown keys are rejected. The spec is recorded in `bounds.json` and `design.json`."""
+
+
+def _section_of(path: str) -> str:
+    return path.split(".")[0].split("[")[0]
+
+
+def _groups(rows: list[FieldDoc]) -> list[tuple[str, list[FieldDoc]]]:
+    """(heading, rows): the top-level values, then one group per top-level table (its own
+    row dropped: the heading documents it) or array of tables (its row kept)."""
+    top = [r for r in rows if "." not in r.path and r.kind == "value"]
+    groups: list[tuple[str, list[FieldDoc]]] = [("Top level", top)] if top else []
+    for r in rows:
+        if "." in r.path or r.kind == "value":
+            continue
+        members = [x for x in rows if _section_of(x.path) == r.path and (x is not r or r.kind == "array")]
+        if r.kind == "array":
+            title = f"`[[{r.path}]]`: {r.doc}"
+        else:
+            title = f"`[{r.path}]`: {r.doc}" + (" (optional)" if r.default is not MISSING else "")
+        groups.append((title, members))
+    return groups
+
+
+def _preset_cell(r: FieldDoc, raw: dict[str, Any]) -> str:
+    """What a preset sets at ``r.path`` (the schema default where it sets nothing)."""
+    values, in_array = lookup(raw, r.path)
+    if not values and r.kind == "value" and r.default is not MISSING and not in_array:
+        return f"{_code(r.default)} (schema default)"
+    return _values_cell(values, in_array, r.kind)
+
+
+def _config_section(rows: list[FieldDoc], presets: dict[str, dict[str, Any]]) -> list[str]:
+    """One table per top-level table; ``presets`` (parsed TOML by name) default first."""
+    header = ["key", "type", "unit", "valid", *[f"`{p}`" for p in presets], "meaning"]
+    lines: list[str] = []
+    for title, members in _groups(rows):
+        body = []
+        for r in members:
+            cells = [_preset_cell(r, presets[p]) for p in presets]
+            cells = cells[:1] + ["=" if c == cells[0] and c else c for c in cells[1:]]
+            typ = r.type
+            if r.default is not MISSING:
+                typ += "; optional" if r.kind == "table" else f"; optional, default {_code(r.default)}"
+            body.append([_key(r), typ, _unit(r.unit), _rule(r.rule), *cells, r.doc])
+        lines += ["", f"### {title}", "", *_table(header, body)]
+    return lines
+
+
+def _shipped_cell(r: FieldDoc, scenarios: dict[str, dict[str, Any]]) -> str:
+    parts = []
+    for name, raw in scenarios.items():
+        vals, _ = lookup(raw, r.path)
+        if not vals:
+            continue
+        if r.kind == "array":
+            parts.append(f"{name}: {_entries(len(vals[0]))}")
+        elif r.kind == "value":
+            parts.append(f"{name}: " + ", ".join(_code(v) for v in vals))
+    return "<br>".join(parts)
+
+
+def generate() -> str:
+    """The text of docs/configuration.md."""
+    default = load_config().name
+    preset_order = [default, *[p for p in preset_names() if p != default]]
+    presets = {p: tomllib.loads(preset_text(p)) for p in preset_order}
+    folder = resources.files("aerobat.scenarios")
+    scenarios = {s: tomllib.loads(folder.joinpath(f"{s}.toml").read_text()) for s in shipped_scenarios()}
+
+    lines = [_INTRO, "", _CONFIG_INTRO.format(default=default)]
+    lines += _config_section(config_field_docs(), presets)
+
+    lines += ["", _SCENARIO_INTRO]
+    header = ["key", "type", "unit", "valid", "default", "shipped", "meaning"]
+    for title, members in _groups(field_docs(Scenario)):
+        body = [
+            [_key(r), r.type, _unit(r.unit), _rule(r.rule), _default_cell(r), _shipped_cell(r, scenarios), r.doc]
+            for r in members
+        ]
+        lines += ["", f"### {title}", "", *_table(header, body)]
+
+    lines += ["", _SPEC_INTRO, ""]
+    body = [[_key(r), r.type, _unit(r.unit), _rule(r.rule), _default_cell(r), r.doc] for r in field_docs(DesignSpec)]
+    lines += _table(["key", "type", "unit", "valid", "default", "meaning"], body)
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m aerobat.reference",
+        description="Generate the configuration reference (docs/configuration.md) from the schemas.",
+    )
+    parser.add_argument("--check", action="store_true", help="exit 1 if the file differs from the generated text")
+    parser.add_argument("--output", type=Path, default=DOC_PATH, help=f"the file (default: {DOC_PATH})")
+    args = parser.parse_args(argv)
+    text = generate()
+    out: Path = args.output
+    if args.check:
+        current = out.read_text() if out.is_file() else ""
+        if current == text:
+            print(f"{out}: up to date")
+            return 0
+        diff = difflib.unified_diff(
+            current.splitlines(keepends=True), text.splitlines(keepends=True), f"{out} (committed)", "generated"
+        )
+        sys.stderr.writelines(list(diff)[:60])
+        print(
+            f"{out}: {'missing' if not current else 'out of date'} (differs from the schema); "
+            "regenerate it with `python -m aerobat.reference`",
+            file=sys.stderr,
+        )
+        return 1
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
