@@ -315,13 +315,14 @@ _INTRO = """\
 `python -m aerobat.reference --check` (run by `tests/test_reference.py`) fails when this
 file is out of date.*
 
-Three kinds of TOML file feed the toolbox:
+Four kinds of TOML file feed the toolbox:
 
 1. the **model configuration** (`aerobat derive --preset NAME --config FILE`): a shipped
    preset, optionally overridden by a user file (schema: `aerobat/config.py`);
 2. a **scenario** (`aerobat simulate --scenario NAME|FILE`; schema: `design/scenario.py`);
 3. a **design spec** (`aerobat design --spec FILE`; schema: `DesignSpec` in
-   `design/pipeline.py`).
+   `design/pipeline.py`);
+4. a **sweep spec** (`aerobat sweep --spec FILE`; schema: `design/sweep.py`).
 
 Every number is SI. *valid*: what the loader accepts — `> 0`, `>= 0`, or an interval
 (`[a, b)`: a included, b excluded); "—" means not checked. *default*: the value used
@@ -353,6 +354,22 @@ _SPEC_INTRO = """\
 
 A design spec file sets any of these top-level keys (the rest keep their defaults);
 unknown keys are rejected. The spec is recorded in `bounds.json` and `design.json`."""
+
+
+_SWEEP_INTRO = """\
+## 4. Sweep spec
+
+The uncertainty spec of `aerobat sweep --spec FILE` (shipped: `aerobat/sweeps/default.toml`;
+schema: `design/sweep.py`). Each parameter is a number (fixed), `{ uniform = [lo, hi] }` or
+`{ normal = [mean, sd] }`; a parameter left out keeps its nominal value. Unknown keys are
+rejected with the valid ones listed."""
+
+
+def _distribution_text(v: Any) -> str:
+    """A sweep parameter as written in TOML: a number or ``{ uniform = [lo, hi] }``."""
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
+    return toml_value(v)
 
 
 def _section_of(path: str) -> str:
@@ -437,6 +454,20 @@ def generate() -> str:
     lines += ["", _SPEC_INTRO, ""]
     body = [[_key(r), r.type, _unit(r.unit), _rule(r.rule), _default_cell(r), r.doc] for r in field_docs(DesignSpec)]
     lines += _table(["key", "type", "unit", "valid", "default", "meaning"], body)
+
+    from aerobat.design.sweep import PARAMETERS, SPEC_KEYS, shipped_spec_path
+
+    shipped = tomllib.loads(shipped_spec_path().read_text())
+    lines += ["", _SWEEP_INTRO, ""]
+    body = [[f"`{k}`", t, _unit(u), v, d, doc] for k, (t, u, v, d, doc) in SPEC_KEYS.items()]
+    lines += _table(["key", "type", "unit", "valid", "default", "meaning"], body)
+    lines += ["", "### parameters", ""]
+    sp = shipped.get("parameters", {})
+    body = [
+        [f"`parameters.{k}`", _unit(u), f"`{_distribution_text(sp[k])}`" if k in sp else "not drawn", doc]
+        for k, (u, doc) in PARAMETERS.items()
+    ]
+    lines += _table(["key", "unit", "shipped default.toml", "meaning"], body)
     return "\n".join(lines) + "\n"
 
 

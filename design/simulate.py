@@ -41,6 +41,7 @@ from aerobat.errors import AerobatError
 from aerobat.jit import FastCall, compile_functions
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
+from aerobat.symbolic.perturbed import free_dynamics_perturbed
 from aerobat.symbolic.plant import plant_with_wind
 from aerobat.symbolic.thrusters import wrench_matrix
 
@@ -111,9 +112,15 @@ class Simulator:
     compiled: dict[str, ca.Function]
     substeps: int
     Ts: float
+    physical: bool = False
 
     @staticmethod
-    def build(model: Model, design: dict[str, Any], substeps: int = 4, compile: bool = True) -> Simulator:
+    def build(
+        model: Model, design: dict[str, Any], substeps: int = 4, compile: bool = True, physical: bool = False
+    ) -> Simulator:
+        """``physical``: a plant that also takes the masses, inertias and bands as inputs
+        (:class:`Perturbation`; about 2.6 times the free dynamics' instructions), for sweeps
+        that draw them."""
         if design.get("config_hash") != model.config.digest():
             raise SimulationError(
                 f"design.json was made for config {design.get('config_hash')!r}, the model is "
@@ -128,7 +135,9 @@ class Simulator:
         hi = np.array([t.f_max for t in cfg.thrusters])
         law = build_onboard_law(es, OnboardParameters.from_design(design, W, lo, hi, cfg.guard))
         Ts = float(design["sample_time"])
-        pw = plant_with_wind(model["free_dynamics_ext"], model["gait"], cfg, model.tree)
+        tree = model.tree
+        fdp = free_dynamics_perturbed(model.functions, cfg, tree) if physical else None
+        pw = plant_with_wind(model["free_dynamics_ext"], model["gait"], cfg, tree, fdp)
         nx = pw.size_in(0)[0]
         h = Ts / substeps
         X, U, T, Wd = ca.MX.sym("x", nx), ca.MX.sym("u", len(cfg.thrusters)), ca.MX.sym("t"), ca.MX.sym("wind", 3)
@@ -143,7 +152,8 @@ class Simulator:
         step = ca.Function("sim_step", [X, U, T, Wd, P], [xs[:, -1]], ["x", "u", "t", "wind", "p"], ["x_next"])
         x3f = true_disturbance_along(model, es, pw, name="sim_x3")
         fns = [step, x3f, law.tick]
-        compiled = compile_functions(fns, f"aerobat_sim_s{substeps}") if compile else {f.name(): f for f in fns}
+        lib = f"aerobat_sim_s{substeps}" + ("_physical" if physical else "")
+        compiled = compile_functions(fns, lib) if compile else {f.name(): f for f in fns}
         return Simulator(
             model,
             design,
@@ -155,6 +165,7 @@ class Simulator:
             compiled,
             substeps,
             Ts,
+            physical,
         )
 
     def python_controller(self) -> PythonController:
@@ -225,33 +236,57 @@ class Sensors:
         age = t - np.where(self.frame >= 0, self.frame, 0) / s.mocap_rate
         self.position_valid = (self.frame >= 0) & (age <= s.mocap_latency + s.mocap_timeout)
         self.imu = np.floor(t * s.imu_rate + 1e-9).astype(int)
+        # fractional ticks of the frame / IMU sample times (the IMU at the control rate: = k)
+        self.frame_tick = self.frame / s.mocap_rate / Ts
+        self.imu_tick = self.imu / s.imu_rate / Ts
+        self.imu_on_tick = np.abs(self.imu_tick - np.arange(n)) < 1e-9
         self._frame_cache: tuple[int, np.ndarray] = (-2, np.zeros(3))
 
     def measure(self, k: int, X1: np.ndarray, X2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y, valid, gyro) at tick k from the true x1, x2 logged at ticks 0..k."""
-        s, Ts = self.s, self.Ts
-        y, valid = np.empty(NG), np.ones(NG)
+        y, valid, gyro = np.empty(NG), np.empty(NG), np.empty(3)
+        self.measure_into(k, X1, X2, y, valid, gyro)
+        return y, valid, gyro
+
+    def measure_into(
+        self, k: int, X1: np.ndarray, X2: np.ndarray, y: np.ndarray, valid: np.ndarray, gyro: np.ndarray
+    ) -> None:
+        """:meth:`measure`, written into ``y``, ``valid``, ``gyro`` (rows of the run's logs)."""
         jg = int(self.frame[k])
         if jg < 0:
             y[:3], valid[:3] = X1[0, :3], 0.0
         else:
             if self._frame_cache[0] != jg:
-                self._frame_cache = (jg, _interp(X1, jg / s.mocap_rate / Ts, k)[:3] + self.mocap_noise[jg])
+                self._frame_cache = (jg, _interp(X1, float(self.frame_tick[k]), k)[:3] + self.mocap_noise[jg])
             y[:3] = self._frame_cache[1]
             valid[:3] = 1.0 if self.position_valid[k] else 0.0
+        valid[3:] = 1.0
         i = int(self.imu[k])
-        si = i / s.imu_rate / Ts
-        att = _interp(X1, si, k)[3:]
-        y[3:] = att + self.imu_noise[i] + self.att_bias
-        return y, valid, _body_rates(att, _interp(X2, si, k)[3:]) + self.gyro_noise[i] + self.rate_bias
+        if self.imu_on_tick[k]:
+            att, datt = X1[k, 3:], X2[k, 3:]
+        else:
+            si = float(self.imu_tick[k])
+            att, datt = _interp(X1, si, k)[3:], _interp(X2, si, k)[3:]
+        np.add(att, self.imu_noise[i], out=y[3:])
+        y[3:] += self.att_bias
+        _body_rates_into(att, datt, gyro)
+        gyro += self.gyro_noise[i]
+        gyro += self.rate_bias
 
 
 def _body_rates(rpy: np.ndarray, drpy: np.ndarray) -> np.ndarray:
     """omega_body = E(eta) d(eta)/dt, :func:`aerobat.symbolic.spatial.euler_rate_to_body_omega`
     written out on scalars (tests/test_simulate.py checks it against the symbolic E)."""
-    cr, sr, cp, sp = math.cos(rpy[0]), math.sin(rpy[0]), math.cos(rpy[1]), math.sin(rpy[1])
-    dr, dp, dy = drpy
-    return np.array([dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy])
+    out = np.empty(3)
+    _body_rates_into(rpy, drpy, out)
+    return out
+
+
+def _body_rates_into(rpy: np.ndarray, drpy: np.ndarray, out: np.ndarray) -> None:
+    r, p = float(rpy[0]), float(rpy[1])
+    cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
+    dr, dp, dy = float(drpy[0]), float(drpy[1]), float(drpy[2])
+    out[0], out[1], out[2] = dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy
 
 
 def _interp(X: np.ndarray, s: float, k: int) -> np.ndarray:
@@ -282,19 +317,53 @@ PITCH_LIMIT = math.radians(80.0)  # a run stops before the ZYX chart's singulari
 class Perturbation:
     """How the simulated plant differs from the model the law was designed on (the Monte
     Carlo draws of :mod:`aerobat.design.sweep`); the controller does not know. Nominal: all
-    ones. ``thrust_scale``: per thruster, delivered / commanded thrust (0 = a dead
-    thruster); ``aero_scale``: factor on the wings' aerodynamic force; ``gait_rate``: the
-    gait's frequency over the model's."""
+    scales 1, offsets 0.
+
+    - ``aero_scale``: factor on the wings' aerodynamic force; ``gait_rate``: the gait's
+      frequency over the model's; ``thrust_scale``: per thruster, delivered / commanded
+      thrust (0 = a dead thruster; None = all 1);
+    - physical (need ``Simulator.build(..., physical=True)``,
+      :mod:`aerobat.symbolic.perturbed`): scales of the guard's and Aerobat's core body's
+      mass and inertia, a stiffness scale per band, and per band an offset of its body
+      anchor (body frame) [m]."""
 
     aero_scale: float = 1.0
     gait_rate: float = 1.0
-    thrust_scale: tuple[float, ...] | None = None  # None: all 1
+    thrust_scale: tuple[float, ...] | None = None
+    guard_mass_scale: float = 1.0
+    guard_inertia_scale: float = 1.0
+    body_mass_scale: float = 1.0
+    body_inertia_scale: float = 1.0
+    band_stiffness_scale: tuple[float, ...] | None = None
+    band_anchor_offset: tuple[tuple[float, float, float], ...] | None = None
 
-    def vector(self, n_thrusters: int) -> np.ndarray:
+    def physical_vector(self, n_bands: int) -> np.ndarray:
+        ks = np.ones(n_bands) if self.band_stiffness_scale is None else np.asarray(self.band_stiffness_scale, float)
+        off = np.zeros((n_bands, 3)) if self.band_anchor_offset is None else np.asarray(self.band_anchor_offset, float)
+        if ks.shape != (n_bands,) or off.shape != (n_bands, 3):
+            raise SimulationError(
+                f"band_stiffness_scale has {ks.size} entries and band_anchor_offset shape {off.shape}: the model has "
+                f"{n_bands} bands (expected {n_bands} and ({n_bands}, 3))"
+            )
+        scales = [self.guard_mass_scale, self.guard_inertia_scale, self.body_mass_scale, self.body_inertia_scale]
+        return np.concatenate([scales, ks, off.ravel()])
+
+    def vector(self, n_thrusters: int, n_bands: int, physical: bool) -> np.ndarray:
+        """``p`` of the simulator's plant (:func:`aerobat.symbolic.plant.plant_with_wind`)."""
         ts = np.ones(n_thrusters) if self.thrust_scale is None else np.asarray(self.thrust_scale, float)
         if ts.shape != (n_thrusters,):
             raise SimulationError(f"thrust_scale has {ts.size} entries: the model has {n_thrusters} thrusters")
-        return np.concatenate([[self.aero_scale, self.gait_rate], ts])
+        ph = self.physical_vector(n_bands)
+        base = np.concatenate([[self.aero_scale, self.gait_rate], ts])
+        if physical:
+            return np.concatenate([base, ph])
+        nominal = np.concatenate([np.ones(4 + n_bands), np.zeros(3 * n_bands)])
+        if not np.array_equal(ph, nominal):
+            raise SimulationError(
+                "this perturbation changes masses, inertias or bands: build the simulator with "
+                "Simulator.build(..., physical=True)"
+            )
+        return base
 
 
 def run(
@@ -319,34 +388,35 @@ def run(
     nu = len(cfg.thrusters)
     X = np.empty((n, x.size))
     Y, V, XH, U = np.empty((n, NG)), np.empty((n, NG)), np.empty((n, NX)), np.empty((n, nu))
-    GY, ST, WIND = np.empty((n, 3)), np.zeros(n, dtype=np.int64), np.zeros((n, 3))
+    GY, ST = np.empty((n, 3)), np.zeros(n, dtype=np.int64)
+    WIND = np.tile(np.asarray(cfg.aero.wind, float), (n, 1))
+    if scenario.gust:
+        WIND[tt >= scenario.gust.time] = scenario.gust.wind
+    R18 = np.hstack([ref, np.zeros((n, 2 * NG))])  # r, r' = 0, r'' = 0 (steps)
     sensors = Sensors(scenario, Ts, n)
     X1, X2 = np.empty((n, NG)), np.empty((n, NG))
-    zero6 = np.zeros(NG)
+    g2 = np.array([nf + i for i in G_IDX])
     xhat: np.ndarray | None = None
     timing = {"sensors": 0.0, "controller": 0.0, "plant": 0.0}
     bar = _progress(n, scenario.name) if progress else None
     t_wall = time.perf_counter()
     step = FastCall(sim.step)
-    wind0 = np.asarray(cfg.aero.wind, float)
-    p = (perturbation or Perturbation()).vector(len(cfg.thrusters))
+    p = (perturbation or Perturbation()).vector(len(cfg.thrusters), len(cfg.bands), sim.physical)
     for k in range(n):
         t = k * Ts
         X[k] = x
-        X1[k], X2[k] = x[G_IDX], x[[nf + i for i in G_IDX]]
+        X1[k], X2[k] = x[G_IDX], x[g2]
         c0 = time.perf_counter()
-        y, valid, gyro = sensors.measure(k, X1, X2)
+        y, valid = Y[k], V[k]
+        sensors.measure_into(k, X1, X2, y, valid, GY[k])
         c1 = time.perf_counter()
         if xhat is None:
             xhat = sim.law.initial_estimate(y, trim.x3)
-        r18 = np.concatenate([ref[k], zero6, zero6])
-        XH[k], Y[k], V[k], GY[k] = xhat, y, valid, gyro
-        u, xhat, ST[k] = controller.tick(xhat, r18, y, valid, Ts)
+        XH[k] = xhat
+        u, xhat, ST[k] = controller.tick(xhat, R18[k], y, valid, Ts)
         U[k] = u
         c2 = time.perf_counter()
-        wind = np.asarray(scenario.gust.wind, float) if scenario.gust and t >= scenario.gust.time else wind0
-        WIND[k] = wind
-        x = step(x, u, t, wind, p)[0].copy()
+        x = step(x, u, t, WIND[k], p)[0].copy()
         c3 = time.perf_counter()
         timing["sensors"] += c1 - c0
         timing["controller"] += c2 - c1

@@ -26,9 +26,10 @@ Outputs, in the output folder:
 - ``histograms.png`` and ``influence.png`` (RMS position error against the three
   parameters with the largest rank correlation).
 
-Masses, inertias and the bands are baked into the derived model as numbers, so drawing
-them needs a parametric plant or a derivation per draw; the spec rejects them with that
-message (issue 7's note).
+Masses, inertias and the bands are numbers in the derived model; when the spec draws
+them, the workers build the plant of :mod:`aerobat.symbolic.perturbed` (the same model with
+exact corrections, those numbers as inputs; compiled once per machine), not a derivation
+per draw.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ import io
 import json
 import math
 import os
+import sys
 import tempfile
 import time
 import tomllib
@@ -53,6 +55,7 @@ import numpy as np
 
 from aerobat.design.scenario import AXES, Scenario, load_scenario
 from aerobat.errors import AerobatError, ArtefactError, ConfigError
+from aerobat.symbolic.model import MODEL_JSON
 
 REQUIREMENT = {"rms_position_m": 5e-3, "rms_attitude_rad": math.radians(1.0)}  # issue 5's hover target
 
@@ -67,9 +70,23 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "imu_noise_attitude": ("rad", "IMU attitude noise half-width"),
     "initial_offset_position": ("m", "initial guard position offset, drawn per axis"),
     "initial_offset_attitude": ("rad", "initial guard attitude offset, drawn per axis"),
+    # physical parameters: the simulator's plant then takes them as inputs (aerobat.symbolic.perturbed)
+    "guard_mass_scale": ("", "factor on the guard's mass"),
+    "guard_inertia_scale": ("", "factor on the guard's inertia tensor"),
+    "body_mass_scale": ("", "factor on the mass of Aerobat's core body"),
+    "body_inertia_scale": ("", "factor on the inertia tensor of Aerobat's core body"),
+    "band_stiffness_scale": ("", "factor on a band's stiffness, drawn per band"),
+    "band_anchor_offset": ("m", "offset of a band's body anchor, drawn per band and axis (body frame)"),
 }
 PER_AXIS = {"initial_offset_position": 3, "initial_offset_attitude": 3}
-NOT_YET = ("mass", "inertia", "band", "stiffness", "anchor")
+PHYSICAL = (
+    "guard_mass_scale",
+    "guard_inertia_scale",
+    "body_mass_scale",
+    "body_inertia_scale",
+    "band_stiffness_scale",
+    "band_anchor_offset",
+)
 METRICS = (
     "rms_position_m",
     "rms_attitude_rad",
@@ -78,6 +95,18 @@ METRICS = (
     "fraction_at_upper_limit",
     "real_time_factor",
 )
+
+
+# the spec's top-level keys: (type, unit, valid, default, meaning) (docs/configuration.md is generated from these)
+SPEC_KEYS: dict[str, tuple[str, str, str, str, str]] = {
+    "scenario": ("str", "", "a shipped scenario or a TOML file", '"hover"', "the scenario each draw runs"),
+    "duration": ("float", "s", "> the scenario's settle_time", "the scenario's", "simulated time per draw"),
+    "samples": ("int", "", ">= 1", "32", "number of draws (`--samples` overrides; may grow on a resume)"),
+    "seed": ("int", "", ">= 0", "0", "draw i uses numpy.random.default_rng([seed, i])"),
+    "parameters": ("table", "", "keys below", "{}", "the distribution of each uncertain parameter"),
+    "degradation.probability": ("float", "", "[0, 1]", "0", "probability that one thruster is degraded"),
+    "degradation.scale": ("[float, float]", "", "0 <= lo <= hi", "[0.5, 0.8]", "its delivered/commanded range"),
+}
 
 
 class SweepError(AerobatError):
@@ -119,6 +148,11 @@ class SweepSpec:
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
+    @property
+    def physical(self) -> bool:
+        """Whether the draws change masses, inertias or bands (a bigger plant, compiled once)."""
+        return any(k in self.parameters for k in PHYSICAL)
+
     def digest(self) -> str:
         d = self.to_dict()
         d.pop("samples")  # more samples extend the same sweep
@@ -152,20 +186,14 @@ def _distribution(name: str, v: Any, errors: list[str]) -> Distribution | None:
 
 def spec_from_dict(raw: dict[str, Any], where: str = "sweep spec") -> SweepSpec:
     errors: list[str] = []
-    known = {"scenario", "duration", "samples", "seed", "parameters", "degradation"}
+    known = {k.split(".")[0] for k in SPEC_KEYS}
     for k in raw:
         if k not in known:
             errors.append(f"{k}: unknown key (valid: {', '.join(sorted(known))})")
     params: dict[str, Distribution] = {}
     for name, v in (raw.get("parameters") or {}).items():
         if name not in PARAMETERS:
-            why = (
-                " (masses, inertias and the bands are numbers in the derived model: drawing them needs a "
-                "parametric plant, not yet built)"
-                if any(s in name for s in NOT_YET)
-                else ""
-            )
-            errors.append(f"parameters.{name}: unknown parameter{why}; valid: {', '.join(PARAMETERS)}")
+            errors.append(f"parameters.{name}: unknown parameter; valid: {', '.join(PARAMETERS)}")
             continue
         d = _distribution(name, v, errors)
         if d is not None:
@@ -213,7 +241,7 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
     return spec_from_dict(raw, str(p))
 
 
-def draw(spec: SweepSpec, index: int, n_thrusters: int) -> dict[str, float]:
+def draw(spec: SweepSpec, index: int, n_thrusters: int, n_bands: int = 4) -> dict[str, float]:
     """The parameters of draw ``index`` (flat: per-axis and per-thruster entries suffixed)."""
     rng = np.random.default_rng([spec.seed, index])
     out: dict[str, float] = {}
@@ -233,9 +261,38 @@ def draw(spec: SweepSpec, index: int, n_thrusters: int) -> dict[str, float]:
             names = AXES[:3] if name == "initial_offset_position" else AXES[3:]
             for a, x in zip(names, v, strict=True):
                 out[f"initial_offset_{a}"] = float(x)
+        elif name == "band_stiffness_scale":
+            if d is not None:
+                for j, x in enumerate(d.draw(rng, n_bands)):
+                    out[f"band{j + 1}_stiffness_scale"] = float(x)
+        elif name == "band_anchor_offset":
+            if d is not None:
+                v = d.draw(rng, 3 * n_bands)
+                for j in range(n_bands):
+                    for c, x in zip("xyz", v[3 * j : 3 * j + 3], strict=True):
+                        out[f"band{j + 1}_anchor_{c}"] = float(x)
         elif d is not None:
             out[name] = float(d.draw(rng, 1)[0])
     return out
+
+
+def perturbation_of(params: dict[str, float], n_thrusters: int, n_bands: int) -> Any:
+    """The simulator's :class:`~aerobat.design.simulate.Perturbation` of a draw."""
+    from aerobat.design.simulate import Perturbation
+
+    ks = [params.get(f"band{j + 1}_stiffness_scale", 1.0) for j in range(n_bands)]
+    off = [tuple(params.get(f"band{j + 1}_anchor_{c}", 0.0) for c in "xyz") for j in range(n_bands)]
+    return Perturbation(
+        aero_scale=params.get("aero_scale", 1.0),
+        gait_rate=params.get("gait_rate", 1.0),
+        thrust_scale=tuple(params.get(f"thrust_scale_{i + 1}", 1.0) for i in range(n_thrusters)),
+        guard_mass_scale=params.get("guard_mass_scale", 1.0),
+        guard_inertia_scale=params.get("guard_inertia_scale", 1.0),
+        body_mass_scale=params.get("body_mass_scale", 1.0),
+        body_inertia_scale=params.get("body_inertia_scale", 1.0),
+        band_stiffness_scale=tuple(ks),
+        band_anchor_offset=tuple(off),
+    )
 
 
 def scenario_for(spec: SweepSpec, base: Scenario, params: dict[str, float], index: int) -> Scenario:
@@ -261,8 +318,6 @@ def scenario_for(spec: SweepSpec, base: Scenario, params: dict[str, float], inde
 
 def bundle(model_dir: Path, design: dict[str, Any]) -> dict[str, Any]:
     """What the workers receive: the model folder's files as bytes, and the design."""
-    from aerobat.symbolic.model import MODEL_JSON
-
     d = Path(model_dir)
     if not (d / MODEL_JSON).is_file() and (d / "model" / MODEL_JSON).is_file():
         d = d / "model"
@@ -276,20 +331,20 @@ def bundle(model_dir: Path, design: dict[str, Any]) -> dict[str, Any]:
     return {"files": files, "model_hash": h.hexdigest()[:16], "design": design}
 
 
-_SIMULATORS: dict[str, Any] = {}  # per worker process: model hash + design hash -> Simulator
+_SIMULATORS: dict[str, Any] = {}  # per worker process: model hash + design hash + physical -> Simulator
 
 
-def _simulator(b: dict[str, Any]) -> Any:
+def _simulator(b: dict[str, Any], physical: bool) -> Any:
     from aerobat.design.simulate import Simulator
     from aerobat.symbolic.model import load_model
 
-    key = b["model_hash"] + _design_hash(b["design"])
+    key = b["model_hash"] + _design_hash(b["design"]) + str(physical)
     if key not in _SIMULATORS:
         with tempfile.TemporaryDirectory(prefix="aerobat-model-") as tmp:
             for name, data in b["files"].items():
                 (Path(tmp) / name).write_bytes(data)
             model = load_model(tmp)
-        _SIMULATORS[key] = Simulator.build(model, b["design"])
+        _SIMULATORS[key] = Simulator.build(model, b["design"], physical=physical)
     return _SIMULATORS[key]
 
 
@@ -300,21 +355,17 @@ def _design_hash(design: dict[str, Any]) -> str:
 def run_draw(b: dict[str, Any], spec: SweepSpec, index: int) -> dict[str, Any]:
     """One draw, on a worker: its row of ``runs.csv``. Never raises for a failed draw."""
     from aerobat.design.results import metrics
-    from aerobat.design.simulate import Perturbation, SimulationError
+    from aerobat.design.simulate import SimulationError
 
     t0 = time.perf_counter()
     row: dict[str, Any] = {"index": index}
     try:
-        sim = _simulator(b)
-        nu = len(sim.model.config.thrusters)
-        params = draw(spec, index, nu)
+        sim = _simulator(b, spec.physical)
+        nu, nb = len(sim.model.config.thrusters), len(sim.model.config.bands)
+        params = draw(spec, index, nu, nb)
         row.update(params)
         sc = scenario_for(spec, load_scenario(spec.scenario), params, index)
-        pert = Perturbation(
-            params.get("aero_scale", 1.0),
-            params.get("gait_rate", 1.0),
-            tuple(params[f"thrust_scale_{i + 1}"] for i in range(nu)),
-        )
+        pert = perturbation_of(params, nu, nb)
         r = sim.run(sc, perturbation=pert)
         m = metrics(r, sim.design)
         e = np.linalg.norm(r.x1[r.t >= sc.settle_time, :3] - r.ref[r.t >= sc.settle_time, :3], axis=1)
@@ -341,13 +392,17 @@ def run_draw(b: dict[str, Any], spec: SweepSpec, index: int) -> dict[str, Any]:
 # --- the client side -------------------------------------------------------------------
 
 
-def _columns(n_thrusters: int) -> list[str]:
+def _columns(n_thrusters: int, n_bands: int) -> list[str]:
     cols = ["index", "status", "error"]
     for name in PARAMETERS:
         if name == "thrust_scale":
             cols += [f"thrust_scale_{i + 1}" for i in range(n_thrusters)] + ["degraded_thruster"]
         elif name in PER_AXIS:
             cols += [f"initial_offset_{a}" for a in (AXES[:3] if name == "initial_offset_position" else AXES[3:])]
+        elif name == "band_stiffness_scale":
+            cols += [f"band{j + 1}_stiffness_scale" for j in range(n_bands)]
+        elif name == "band_anchor_offset":
+            cols += [f"band{j + 1}_anchor_{c}" for j in range(n_bands) for c in "xyz"]
         else:
             cols.append(name)
     return [*cols, *METRICS, "wall_seconds"]
@@ -431,7 +486,8 @@ def run_sweep(
     runs = out / "runs.csv"
     done = {int(r["index"]) for r in read_runs(runs)}
     nu = len(design["trim"]["u"])
-    cols = _columns(nu)
+    nb = len(json.loads(b["files"][MODEL_JSON])["parameters"]["bands"])
+    cols = _columns(nu, nb)
     _rewrite_complete(runs, cols)
     todo = [i for i in range(spec.samples) if i not in done]
     if stop_after is not None:
@@ -442,7 +498,8 @@ def run_sweep(
         cluster = None
         if scheduler is None:
             n = workers or os.cpu_count() or 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            # ":0": the dashboard on a free port (the default 8787 may be taken)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
             client = Client(cluster)
         else:
             try:
@@ -451,6 +508,8 @@ def run_sweep(
                 raise SweepError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({e})") from None
         try:
             n_workers = len(client.scheduler_info()["workers"])
+            if progress:
+                print(f"Dask: {n_workers} workers, dashboard {client.dashboard_link}", file=sys.stderr)
             fb = client.scatter(b, broadcast=True)
             futures = [client.submit(run_draw, fb, spec, i, pure=False, key=f"draw-{spec.digest()}-{i}") for i in todo]
             bar = _Bar(len(todo)) if progress else None

@@ -26,14 +26,18 @@ from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
 EPS_LENGTH = 1e-9  # m, regularisation of |d| (see module docstring)
 
 
-def band_vectors(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
-    """d_j in the guard frame (from guard anchor to body anchor). [m]"""
+def band_vectors(cfg: Config, tree: KinematicTree, q: Any, body_anchor_offsets: Any = None) -> list[ca.SX]:
+    """d_j in the guard frame (from guard anchor to body anchor). [m]
+    ``body_anchor_offsets`` (optional, one 3-vector per band, body frame [m]) moves the body
+    anchors (the Monte Carlo draws of :mod:`aerobat.symbolic.perturbed`)."""
     # the body's pose relative to the guard link: involves q_u only
     b = forward_kinematics(tree, q, root=tree.link_of("guard"))[tree.link_of("body")]
     R_guard_body, p_guard_body = b.R, b.p
     out = []
-    for band in cfg.bands:
+    for j, band in enumerate(cfg.bands):
         rb = ca.DM(np.asarray(band.body_anchor, float))
+        if body_anchor_offsets is not None:
+            rb = rb + body_anchor_offsets[j]
         rg = ca.DM(np.asarray(band.guard_anchor, float))
         out.append(p_guard_body + R_guard_body @ rb - rg)
     return out
@@ -41,25 +45,32 @@ def band_vectors(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
 
 def band_lengths(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
     """|d_j| (regularised). [m]"""
-    return [ca.sqrt(ca.dot(d, d) + EPS_LENGTH**2) for d in band_vectors(cfg, tree, q)]
+    return [_length(d) for d in band_vectors(cfg, tree, q)]
 
 
-def band_potential(cfg: Config, tree: KinematicTree, q: Any) -> ca.SX:
-    """V_band(q). [J]"""
+def _length(d: Any) -> Any:
+    return ca.sqrt(ca.dot(d, d) + EPS_LENGTH**2)
+
+
+def band_potential(
+    cfg: Config, tree: KinematicTree, q: Any, stiffness_scales: Any = None, body_anchor_offsets: Any = None
+) -> ca.SX:
+    """V_band(q). [J] (``stiffness_scales``: a factor per band on k, optional.)"""
     V: Any = 0
-    for band, L in zip(cfg.bands, band_lengths(cfg, tree, q), strict=True):
+    for j, (band, d) in enumerate(zip(cfg.bands, band_vectors(cfg, tree, q, body_anchor_offsets), strict=True)):
         if band.stiffness:
-            V = V + 0.5 * band.stiffness * (L - band.rest_length) ** 2
+            k = band.stiffness if stiffness_scales is None else band.stiffness * stiffness_scales[j]
+            V = V + 0.5 * k * (_length(d) - band.rest_length) ** 2
     return V
 
 
-def band_rayleigh(cfg: Config, tree: KinematicTree, q: Any, dq: Any) -> ca.SX:
-    """Rayleigh dissipation function R(q, dq) of the bands' axial damping. [W]"""
+def band_rayleigh(cfg: Config, tree: KinematicTree, q: Any, dq: Any, body_anchor_offsets: Any = None) -> ca.SX:
+    """Rayleigh dissipation function R(q, dq) of the bands' axial and lateral damping. [W]"""
     Rf: Any = 0
-    for band, d in zip(cfg.bands, band_vectors(cfg, tree, q), strict=True):
+    for band, d in zip(cfg.bands, band_vectors(cfg, tree, q, body_anchor_offsets), strict=True):
         if not (band.damping or band.lateral_damping):
             continue
-        L = ca.sqrt(ca.dot(d, d) + EPS_LENGTH**2)
+        L = _length(d)
         dd = ca.jtimes(d, q, dq)  # relative velocity of the anchors, guard frame
         Ldot = ca.dot(d, dd) / L
         Rf = Rf + 0.5 * band.damping * Ldot**2

@@ -81,34 +81,41 @@ def plant_functions(
     }
 
 
-def plant_with_wind(free_dynamics_ext: ca.Function, gait: ca.Function, cfg: Config, tree: KinematicTree) -> ca.Function:
+def plant_with_wind(
+    free_dynamics_ext: ca.Function,
+    gait: ca.Function,
+    cfg: Config,
+    tree: KinematicTree,
+    free_dynamics_perturbed: ca.Function | None = None,
+) -> ca.Function:
     """``plant_w(x, u, t, wind, p) -> dx``: the plant with the wind (world frame, m/s) and the
     plant perturbations ``p`` as inputs, for gusts and Monte Carlo draws in simulation (the
     saved ``plant`` has the configuration's constant wind and no perturbation).
 
-    p = (aero_scale, gait_rate, thrust_scale_1..n_u) (:data:`PERTURBATION_NAMES`), nominal
+    p = (aero_scale, gait_rate, thrust_scale_1..n_u) (:func:`perturbation_names`), nominal
     all ones: the aerodynamic generalized force is multiplied by aero_scale; the gait runs
     at gait_rate times its frequency (a(t) -> a(rho t), da -> rho da, dda -> rho^2 dda, exact
-    for the periodic gait); thruster i delivers thrust_scale_i times its command."""
+    for the periodic gait); thruster i delivers thrust_scale_i times its command. With
+    ``free_dynamics_perturbed`` (:mod:`aerobat.symbolic.perturbed`) p continues with its
+    physical parameters (masses, inertias, bands) and the plant uses it."""
     aero_w = aero_function(cfg, tree, wind_input=True)[0]
     n_aero = aero_w.size_in(2)[0]
     nf, nu = len(co.FREE), len(cfg.thrusters)
     x = ca.SX.sym("x", 2 * nf + n_aero)
     u, t, wind = ca.SX.sym("u", nu), ca.SX.sym("t"), ca.SX.sym("wind", 3)
-    p = ca.SX.sym("p", 2 + nu)
+    n_phys = 0 if free_dynamics_perturbed is None else free_dynamics_perturbed.size_in(5)[0]
+    p = ca.SX.sym("p", 2 + nu + n_phys)
     rho = p[1]
     a, da, dda = gait(rho * t)
     a_t = (a, rho * da, rho**2 * dda)
     q, dq = full_coordinates(x, a_t)
     dxi, Q = aero_w(q, dq, x[2 * nf :], wind)[0:2]
-    ddq_f = free_dynamics_ext(q, dq, p[2:] * u, a_t[2], p[0] * Q)
+    if free_dynamics_perturbed is None:
+        ddq_f = free_dynamics_ext(q, dq, p[2 : 2 + nu] * u, a_t[2], p[0] * Q)
+    else:
+        ddq_f = free_dynamics_perturbed(q, dq, p[2 : 2 + nu] * u, a_t[2], p[0] * Q, p[2 + nu :])
     dx = ca.vertcat(x[nf : 2 * nf], ddq_f, dxi)
     return ca.Function("plant_w", [x, u, t, wind, p], [ca.cse(dx)], ["x", "u", "t", "wind", "p"], ["dx"])
-
-
-def perturbation_names(n_thrusters: int) -> list[str]:
-    """Names of the entries of ``plant_w``'s perturbation input p."""
-    return ["aero_scale", "gait_rate", *[f"thrust_scale_{i + 1}" for i in range(n_thrusters)]]
 
 
 def full_coordinates(x: Any, gait_at_t: Any) -> tuple[Any, Any]:

@@ -89,8 +89,8 @@ def schema_fields(cls: type, prefix: str = "") -> list[tuple[str, str, bool]]:
 
 def _sections(text: str) -> dict[str, str]:
     parts = re.split(r"^## \d\. ", text, flags=re.M)
-    assert len(parts) == 4, "expected three sections: configuration, scenarios, design spec"
-    return {"config": parts[1], "scenario": parts[2], "spec": parts[3]}
+    assert len(parts) == 5, "expected four sections: configuration, scenarios, design spec, sweep spec"
+    return {"config": parts[1], "scenario": parts[2], "spec": parts[3], "sweep": parts[4]}
 
 
 @pytest.mark.parametrize(("schema", "section"), [(Config, "config"), (Scenario, "scenario"), (DesignSpec, "spec")])

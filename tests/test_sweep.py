@@ -45,13 +45,13 @@ def test_shipped_spec_loads_and_bad_specs_name_the_offending_value(tmp_path) -> 
         spec_from_dict(
             {
                 "samples": 0,
-                "parameters": {"guard_mass": {"uniform": [0.06, 0.08]}, "aero_scale": {"uniform": [1.2, 0.8]}},
+                "parameters": {"wing_mass": {"uniform": [0.06, 0.08]}, "aero_scale": {"uniform": [1.2, 0.8]}},
                 "degradation": {"probability": 2.0},
                 "colour": "red",
             }
         )
     msg = str(e.value)
-    assert "samples = 0" in msg and "parametric plant" in msg and "lo <= hi" in msg
+    assert "samples = 0" in msg and "wing_mass: unknown parameter" in msg and "lo <= hi" in msg
     assert "degradation.probability = 2.0" in msg and "colour: unknown key" in msg
     f = tmp_path / "bad.toml"
     f.write_text("samples = [")
@@ -109,12 +109,14 @@ def test_local_cluster_sweep_resumes_and_is_reproducible(saved, tmp_path) -> Non
 
 def test_a_lost_draw_is_recorded_with_its_parameters_and_the_cli_runs(saved, tmp_path, capsys) -> None:
     """Initial attitude offsets of 83 deg: every draw leaves the model's chart at once; each is
-    a row with status 'lost', its parameters and the error, counted in the summary."""
+    a row with status 'lost', its parameters and the error, counted in the summary. The spec
+    draws a band stiffness, so the workers fly the physical plant (symbolic/perturbed.py)."""
     d, _ = saved
     spec = tmp_path / "lost.toml"
     spec.write_text(
         'scenario = "hover"\nduration = 3.5\nsamples = 2\nseed = 1\n'
         "[parameters]\ninitial_offset_attitude = 1.45\naero_scale = { uniform = [0.9, 1.1] }\n"
+        "band_stiffness_scale = { uniform = [0.8, 1.2] }\n"
     )
     out = tmp_path / "lost"
     rc = main(["sweep", "--model", str(d), "--design", str(d / "design.json"), "--spec", str(spec), "--out", str(out)])
@@ -130,3 +132,17 @@ def test_a_lost_draw_is_recorded_with_its_parameters_and_the_cli_runs(saved, tmp
     assert (
         main(["sweep", "--model", str(d), "--design", str(d / "design.json"), "--samples", "0", "--out", str(out)]) == 2
     )
+
+
+def test_every_spec_key_is_in_the_configuration_reference() -> None:
+    """docs/configuration.md (generated, drift-checked by tests/test_reference.py) lists
+    every key the sweep spec accepts."""
+    from pathlib import Path
+
+    from aerobat.design.sweep import PARAMETERS, SPEC_KEYS
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "configuration.md").read_text()
+    for k in SPEC_KEYS:
+        assert f"`{k}`" in text, k
+    for k in PARAMETERS:
+        assert f"`parameters.{k}`" in text, k
