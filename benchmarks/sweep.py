@@ -1,7 +1,8 @@
 """Monte Carlo sweep throughput on Dask (design/sweep.py): draws per minute of the default
 uncertainty spec on a LocalCluster with 1 and 2 workers, in the same run, and the ratio
-(ideal: the number of workers, on a machine with that many free cores). Baseline in the
-same run: the same draws in one process, without Dask (Simulator.run in a loop).
+(ideal: the number of workers, on a machine with that many free cores), in steady state
+and end to end (with the cluster start and each worker's model load). Baseline in the
+same run: the same draws in one process, without Dask (run_draw in a loop).
 
 Run: .venv/bin/python benchmarks/sweep.py [samples] [duration_s]
 """
@@ -21,7 +22,7 @@ from aerobat.symbolic.model import derive, save_model
 
 
 def main() -> None:
-    samples = int(sys.argv[1]) if len(sys.argv) > 1 else 16
+    samples = int(sys.argv[1]) if len(sys.argv) > 1 else 40
     duration = float(sys.argv[2]) if len(sys.argv) > 2 else 4.0
     model = derive(load_config("paper"))
     ds = DesignSpec()
@@ -37,18 +38,30 @@ def main() -> None:
         serial = 60 * samples / (time.perf_counter() - t0)
         print(f"{samples} draws of {duration:g} s (default spec), hover")
         print(f"one process, no Dask (baseline): {serial:.1f} draws/min")
-        rates = {}
+        rates, steady = {}, {}
         for w in (1, 2):
+            stamps: list[float] = []
             t0 = time.perf_counter()
-            r = run_sweep(Path(tmp), design, spec, Path(tmp) / f"sweep{w}", workers=w, progress=False)
+            r = run_sweep(
+                Path(tmp),
+                design,
+                spec,
+                Path(tmp) / f"sweep{w}",
+                workers=w,
+                progress=False,
+                on_row=lambda _row, st=stamps: st.append(time.perf_counter()),
+            )
             wall = time.perf_counter() - t0
             rates[w] = 60 * samples / wall
+            # steady state: from the first draw finished on each worker to the last one
+            steady[w] = 60 * (samples - w) / (stamps[-1] - stamps[w - 1])
             print(
-                f"LocalCluster, {w} worker(s): {rates[w]:.1f} draws/min including the cluster start and the "
-                f"workers' model load ({wall:.1f} s); {r.summary['success']['meets_requirement']}/{samples} meet "
-                f"the requirement; vs baseline {rates[w] / serial:.2f}x"
+                f"LocalCluster, {w} worker(s): {steady[w]:.1f} draws/min in steady state ({steady[w] / serial:.2f}x "
+                f"the baseline); end to end {rates[w]:.1f} draws/min ({wall:.1f} s, with the cluster start and "
+                f"each worker's model load and simulator build, {stamps[w - 1] - t0:.1f} s to the first draws); "
+                f"{r.summary['success']['meets_requirement']}/{samples} meet the requirement"
             )
-        print(f"2 workers / 1 worker: {rates[2] / rates[1]:.2f}x (ideal 2.0 on 2 free cores)")
+        print(f"2 workers / 1 worker, steady state: {steady[2] / steady[1]:.2f}x (ideal 2.0 on 2 free cores)")
 
 
 if __name__ == "__main__":
