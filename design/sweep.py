@@ -466,7 +466,6 @@ def run_sweep(
         )
     b = bundle(model_dir, design)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     meta = {
         "spec": spec.to_dict(),
         "spec_hash": spec.digest(),
@@ -482,13 +481,11 @@ def run_sweep(
                     f"{out}: holds a sweep with another {k.split('_')[0]} ({old.get(k)} != {meta[k]}): "
                     "use another --out, or delete the folder to start over"
                 )
-    _atomic_write(meta_path, json.dumps(meta, indent=2))
     runs = out / "runs.csv"
     done = {int(r["index"]) for r in read_runs(runs)}
     nu = len(design["trim"]["u"])
     nb = len(json.loads(b["files"][MODEL_JSON])["parameters"]["bands"])
     cols = _columns(nu, nb)
-    _rewrite_complete(runs, cols)
     todo = [i for i in range(spec.samples) if i not in done]
     if stop_after is not None:
         todo = todo[:stop_after]
@@ -508,6 +505,14 @@ def run_sweep(
                 raise SweepError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({e})") from None
         try:
             n_workers = len(client.scheduler_info()["workers"])
+            if n_workers == 0:
+                raise SweepError(
+                    f"--scheduler {scheduler}: the cluster has no workers; start some (dask worker ADDRESS)"
+                )
+            # the cluster is up: from here on the folder is written (nothing before, on a failure)
+            out.mkdir(parents=True, exist_ok=True)
+            _atomic_write(meta_path, json.dumps(meta, indent=2))
+            _rewrite_complete(runs, cols)
             if progress:
                 print(f"Dask: {n_workers} workers, dashboard {client.dashboard_link}", file=sys.stderr)
             fb = client.scatter(b, broadcast=True)
@@ -516,7 +521,17 @@ def run_sweep(
             with runs.open("a", newline="") as f:
                 w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
                 for fut in as_completed(futures):
-                    row = fut.result()
+                    try:
+                        row = fut.result()
+                    except Exception as ex:  # the worker itself failed (killed, lost): recorded, not fatal
+                        i = int(str(fut.key).rsplit("-", 1)[1])
+                        row = {
+                            "index": i,
+                            "status": "error",
+                            "error": f"{type(ex).__name__}: {ex}",
+                            "wall_seconds": 0.0,
+                        }
+                        row.update(draw(spec, i, nu, nb))
                     w.writerow(row)
                     f.flush()
                     if on_row:
@@ -530,6 +545,8 @@ def run_sweep(
             if cluster is not None:
                 cluster.close()
     wall = time.perf_counter() - t0
+    if not runs.is_file():
+        raise SweepError(f"{out}: no finished draws to summarise (samples = {spec.samples})")
     rows = sorted(read_runs(runs), key=lambda r: r["index"])
     summary = summarize(rows, spec)
     summary["throughput_draws_per_minute"] = 60 * len(todo) / wall if todo and wall > 0 else None

@@ -146,3 +146,19 @@ def test_every_spec_key_is_in_the_configuration_reference() -> None:
         assert f"`{k}`" in text, k
     for k in PARAMETERS:
         assert f"`parameters.{k}`" in text, k
+
+
+def test_an_existing_cluster_by_its_address_and_an_unreachable_one_writes_nothing(saved, tmp_path) -> None:
+    """--scheduler: the same sweep on a cluster started elsewhere (here a LocalCluster started
+    by the test, reached only through its tcp:// address); an address nobody listens on is a
+    SweepError, and the output folder is not created."""
+    from distributed import LocalCluster
+
+    d, design = saved
+    spec = _small(2)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        r = run_sweep(d, design, spec, tmp_path / "remote", scheduler=cluster.scheduler_address, progress=False)
+    assert r.workers == 1 and [row["status"] for row in r.rows] == ["ok", "ok"]
+    with pytest.raises(SweepError, match="cannot reach the Dask scheduler"):
+        run_sweep(d, design, spec, tmp_path / "nowhere", scheduler="tcp://127.0.0.1:9", progress=False)
+    assert not (tmp_path / "nowhere").exists()
