@@ -148,15 +148,14 @@ def contributions(r: SimResult, es: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def figures(r: SimResult, m: dict[str, Any], design: dict[str, Any], es: Any, folder: Path) -> list[str]:
     """tracking.png, contributions.png, estimation.png; returns the file names."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # Figure, not pyplot: no global backend switch (a notebook keeps its inline plots)
+    from matplotlib.figure import Figure
 
     t = r.t
     names = []
     # tracking: six panels like the paper's figure
-    fig, ax = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
+    fig = Figure(figsize=(12, 6))
+    ax = fig.subplots(2, 3, sharex=True)
     order = [3, 4, 5, 0, 1, 2]  # roll, pitch, yaw / x, y, z
     for p, j in enumerate(order):
         a = ax.flat[p]
@@ -174,12 +173,12 @@ def figures(r: SimResult, m: dict[str, Any], design: dict[str, Any], es: Any, fo
     )
     fig.tight_layout()
     fig.savefig(folder / "tracking.png", dpi=110)
-    plt.close(fig)
     names.append("tracking.png")
     # contributions
     inertial, aero = contributions(r, es)
     nu = r.u.shape[1]
-    fig, ax = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    fig = Figure(figsize=(10, 6))
+    ax = fig.subplots(2, 1, sharex=True)
     for k in range(nu):
         ax[0].plot(t, inertial[:, k], lw=0.7, label=f"f{k + 1}")
         ax[1].plot(t, aero[:, k], lw=0.7, label=f"f{k + 1}")
@@ -193,10 +192,10 @@ def figures(r: SimResult, m: dict[str, Any], design: dict[str, Any], es: Any, fo
         a.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(folder / "contributions.png", dpi=110)
-    plt.close(fig)
     names.append("contributions.png")
     # estimation
-    fig, ax = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
+    fig = Figure(figsize=(12, 6))
+    ax = fig.subplots(2, 3, sharex=True)
     for j in range(6):
         a = ax.flat[j]
         b = m["estimation"][AXES[j]]["certified_bound"]
@@ -208,7 +207,6 @@ def figures(r: SimResult, m: dict[str, Any], design: dict[str, Any], es: Any, fo
     ax.flat[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(folder / "estimation.png", dpi=110)
-    plt.close(fig)
     names.append("estimation.png")
     return names
 

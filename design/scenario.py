@@ -25,7 +25,7 @@ import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args, get_origin, get_type_hints
 
 from aerobat.errors import ConfigError
 
@@ -241,9 +241,39 @@ def shipped_scenarios() -> list[str]:
     return sorted(p.name[:-5] for p in resources.files("aerobat.scenarios").iterdir() if p.name.endswith(".toml"))
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _type_problem(tp: Any, v: Any) -> str | None:
+    """Why ``v`` (parsed TOML) is not of the field type ``tp``, or None."""
+    if tp is float:
+        return None if _is_number(v) else "must be a number"
+    if tp is int:
+        return None if isinstance(v, int) and not isinstance(v, bool) else "must be an integer"
+    if tp is bool:
+        return None if isinstance(v, bool) else "must be true or false"
+    if tp is str:
+        return None if isinstance(v, str) else "must be a string"
+    if get_origin(tp) is tuple:
+        args = get_args(tp)
+        if args and args[0] is not float:
+            return None  # tables of tables: checked by their own _table
+        if not (isinstance(v, list) and all(_is_number(x) for x in v)):
+            return "must be an array of numbers"
+        if Ellipsis not in args and len(v) != len(args):
+            return f"must have {len(args)} entries"
+    return None
+
+
 def _table(cls: Any, raw: dict[str, Any], path: str) -> Any:
     known = {f.name for f in fields(cls)}
     bad = [f"{path}{k}: unknown key; valid keys: {', '.join(sorted(known))}" for k in raw if k not in known]
+    hints = get_type_hints(cls)
+    for k, v in raw.items():
+        why = _type_problem(hints[k], v) if k in hints else None
+        if why:
+            bad.append(f"{path}{k} = {v!r}: {why}")
     if bad:
         raise ConfigError(bad)
     out = {}
@@ -257,17 +287,27 @@ def _table(cls: Any, raw: dict[str, Any], path: str) -> Any:
 
 def scenario_from_dict(raw: dict[str, Any], name: str) -> Scenario:
     raw = dict(raw)
-    try:
-        steps = tuple(
-            _table(ReferenceStep, s, f"reference_steps[{k}].") for k, s in enumerate(raw.pop("reference_steps", []))
-        )
-        drops = tuple(_table(Dropout, d, f"dropouts[{k}].") for k, d in enumerate(raw.pop("dropouts", [])))
-        gust_raw = raw.pop("gust", None)
-        gust = _table(Gust, gust_raw, "gust.") if gust_raw else None
-        sensors = _table(SensorSpec, raw.pop("sensors", {}), "sensors.")
-    except (TypeError, AttributeError) as exc:
-        raise ConfigError([f"scenario {name!r}: {exc}"]) from exc
-    sc = _table(Scenario, {"name": name, **raw}, "")
+    problems: list[str] = []
+
+    def table(cls: Any, r: Any, path: str) -> Any:
+        try:
+            if not isinstance(r, dict):
+                raise ConfigError([f"{path.rstrip('.')} = {r!r}: must be a table"])
+            return _table(cls, r, path)
+        except ConfigError as exc:
+            problems.extend(exc.problems)
+            return None
+
+    steps = tuple(
+        table(ReferenceStep, s, f"reference_steps[{k}].") for k, s in enumerate(raw.pop("reference_steps", []))
+    )
+    drops = tuple(table(Dropout, d, f"dropouts[{k}].") for k, d in enumerate(raw.pop("dropouts", [])))
+    gust_raw = raw.pop("gust", None)
+    gust = table(Gust, gust_raw, "gust.") if gust_raw else None
+    sensors = table(SensorSpec, raw.pop("sensors", {}), "sensors.")
+    sc = table(Scenario, {"name": name, **raw}, "")
+    if problems:
+        raise ConfigError([f"scenario {name!r}: {p}" for p in problems])
     sc = Scenario(
         name=sc.name,
         description=sc.description,

@@ -192,7 +192,7 @@ class SimResult:
     ref: np.ndarray  # (N, 6) reference (roll, pitch: the trim tilt, for the metrics)
     y: np.ndarray  # (N, 6) measurement given to the observer
     valid: np.ndarray  # (N, 6)
-    xhat: np.ndarray  # (N, 20) (onboard.NX: xhat_1, xhat_2, xhat_3, xbar_3)
+    xhat: np.ndarray  # (N, 24) (onboard.NX: xhat_1, xhat_2, xhat_3, xbar_3)
     u: np.ndarray  # (N, n_u) thrusts held over [t_k, t_k + T_s)
     x3: np.ndarray  # (N, 6) true generalized disturbance
     gyro: np.ndarray  # (N, 3) IMU body rates
@@ -374,6 +374,12 @@ def run(
     perturbation: Perturbation | None = None,
 ) -> SimResult:
     """One closed-loop run (module docstring)."""
+    tilted = [st.axis for st in scenario.reference_steps if st.axis in ("roll", "pitch")]
+    if tilted and sim.law.params.structure.value == "cascaded":
+        raise SimulationError(
+            f"scenario {scenario.name!r}: reference steps in {', '.join(sorted(set(tilted)))}: the cascaded law "
+            "(rank-5 thruster layout) chooses roll and pitch itself to make the horizontal force; step x, y, z or yaw"
+        )
     Ts = sim.Ts
     n = round(scenario.duration / Ts)
     cfg = sim.model.config

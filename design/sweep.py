@@ -640,13 +640,12 @@ def influence(rows: list[dict[str, Any]], metric: str = "rms_position_m") -> lis
 
 
 def figures(rows: list[dict[str, Any]], out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # Figure, not pyplot: no global backend switch (a notebook keeps its inline plots)
+    from matplotlib.figure import Figure
 
     ok = [r for r in rows if r["status"] == "ok"]
-    fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig = Figure(figsize=(9, 3.4))
+    ax = fig.subplots(1, 2)
     for a, (m, scale, unit, lim) in zip(
         ax,
         [("rms_position_m", 1e3, "mm", 5.0), ("rms_attitude_rad", 180 / math.pi, "deg", 1.0)],
@@ -663,9 +662,9 @@ def figures(rows: list[dict[str, Any]], out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "histograms.png.tmp.png", dpi=110)
     os.replace(out / "histograms.png.tmp.png", out / "histograms.png")
-    plt.close(fig)
     top = influence(rows)[:3]
-    fig, ax = plt.subplots(1, max(1, len(top)), figsize=(4 * max(1, len(top)), 3.4), squeeze=False)
+    fig = Figure(figsize=(4 * max(1, len(top)), 3.4))
+    ax = fig.subplots(1, max(1, len(top)), squeeze=False)
     for a, (c, rho) in zip(ax[0], top, strict=False):
         a.scatter([float(r[c]) for r in ok], [1e3 * float(r["rms_position_m"]) for r in ok], s=12)
         a.set_xlabel(c)
@@ -676,7 +675,6 @@ def figures(rows: list[dict[str, Any]], out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "influence.png.tmp.png", dpi=110)
     os.replace(out / "influence.png.tmp.png", out / "influence.png")
-    plt.close(fig)
 
 
 class _Bar:

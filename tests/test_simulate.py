@@ -11,7 +11,7 @@ import pytest
 from aerobat.config import load_config
 from aerobat.design.pipeline import DesignSpec, run_bounds, run_design
 from aerobat.design.results import metrics, write_results
-from aerobat.design.scenario import load_scenario, shipped_scenarios
+from aerobat.design.scenario import ReferenceStep, load_scenario, shipped_scenarios
 from aerobat.design.simulate import SimulationError, Simulator
 from aerobat.errors import ConfigError
 from aerobat.symbolic.model import derive
@@ -35,6 +35,13 @@ def test_scenarios_ship_and_bad_ones_are_rejected(tmp_path) -> None:
         load_scenario(str(f))
     msg = str(e.value)
     assert "duration = -1.0" in msg and "initial_offset" in msg and "axis = 'w'" in msg
+    # wrong types: every one reported, none coerced (a string is not 10 s, "no" is not false)
+    f.write_text('duration = "10"\n[sensors]\nnoise = "no"\n[gust]\ntime = 1.0\nwind = [1, 0]\n')
+    with pytest.raises(ConfigError) as e:
+        load_scenario(str(f))
+    msg = str(e.value)
+    assert "duration = '10': must be a number" in msg and "sensors.noise = 'no': must be true or false" in msg
+    assert "gust.wind = [1, 0]: must have 3 entries" in msg
 
 
 def test_without_aerodynamics_and_noise_the_loop_converges_from_the_recover_offsets() -> None:
@@ -159,6 +166,15 @@ def test_gust_is_rejected_and_a_lost_run_says_why(hover_run) -> None:
     strong = dataclasses.replace(sc, gust=dataclasses.replace(sc.gust, wind=(1.0, 0.0, 0.0)))
     with pytest.raises(SimulationError, match="ZYX Euler singularity"):
         sim.run(strong)
+
+
+def test_a_roll_step_under_the_cascaded_law_is_refused(hover_run) -> None:
+    """The cascaded law picks roll and pitch itself; a scenario stepping them would be
+    silently ignored, so it is refused with the axes it may step."""
+    sim, _ = hover_run
+    sc = dataclasses.replace(load_scenario("step"), reference_steps=(ReferenceStep(time=1.0, axis="roll", value=0.1),))
+    with pytest.raises(SimulationError, match="reference steps in roll"):
+        sim.run(sc)
 
 
 def test_integration_step_is_converged(paper_model, paper_design) -> None:
