@@ -5,10 +5,12 @@ For a channel, gains L and a certificate (P, alpha or lambda, the bound on e_3):
 1. eigenvalues of the error dynamics (every vertex) inside the pole region;
 2. the certificate's matrix inequalities re-evaluated with the returned P (the worst
    S-procedure multipliers recomputed in closed form), their margins reported;
-3. a simulation of the error dynamics driven by the worst-case-like disturbance: G(t) =
+3. the worst case of the error dynamics: continuous, a simulation driven by G(t) =
    G_bar sign(h(T - t)) with h the impulse response from G to e_3 (this attains the
    exact peak at T), with g_3 switching between its vertices and noise at its bound;
-   the simulated peak |e_3| must stay below the certified bound.
+   discrete, the exact worst case, the l1 norm of the impulse responses from (r G, v)
+   to e_3, attained (and checked to be) by the sign-matched inputs. The peak must stay
+   below the certified bound.
 
 A certificate that fails is an error (:class:`SynthesisError`), not a warning.
 """
@@ -144,23 +146,46 @@ def _recheck_discrete(spec: ChannelSpec, gains: ObserverGains, cert: Certificate
     out["lmi_min_eig_relative"] = -worst
     if worst > tol:
         raise SynthesisError(f"re-check: the discrete ellipsoid inequality fails (margin {-worst:.3e})")
-    # simulate with the exact inter-sample effect of a G constant over each step,
-    # bang-bang in sign, g_3 switching between its vertices, noise at its bound
+    # the exact worst case: e_3 is linear in the inputs (r G over each step, the noise v),
+    # so its peak over all admissible sequences is the l1 norm of the impulse responses,
+    # G_bar r_max sum |h_G| + noise sum |h_v|, attained by the sign-matched reversed inputs
+    # (simulated below, with the exact inter-sample effect of a G constant over each step)
     w_unit = _int_e3(spec, gains.Ts)  # int_0^Ts exp(A (Ts - s)) e_3 ds
-    rng = np.random.default_rng(1)
-    n = 20000
-    r = np.where((np.arange(n) // 50) % 2 == 0, spec.r_range[1], spec.r_range[0])
-    sgn = np.where((np.arange(n) // 7) % 2 == 0, 1.0, -1.0)
-    v = rng.uniform(-1, 1, n) * spec.noise_bound
+    hG, hv = _impulse_e3(Acl, -w_unit), _impulse_e3(Acl, gains.L)
+    r_max = spec.r_range[1]
+    exact = spec.G_bar * r_max * float(np.abs(hG).sum()) + spec.noise_bound * float(np.abs(hv).sum())
+    n = max(hG.size, hv.size)
+    sG = np.sign(np.pad(hG, (0, n - hG.size)))[::-1]
+    sv = np.sign(np.pad(hv, (0, n - hv.size)))[::-1]
     e = np.zeros(3)
     peak = 0.0
     for k in range(n):
-        e = Acl @ e - w_unit * (r[k] * sgn[k] * spec.G_bar) + gains.L * v[k]
+        e = Acl @ e - w_unit * (r_max * sG[k] * spec.G_bar) + gains.L * (sv[k] * spec.noise_bound)
         peak = max(peak, abs(e[2]))
+    out["exact_worst_e3"] = exact
     out["simulated_peak_e3"] = peak
-    if peak > cert.bound_e3 * (1 + 1e-6):
-        raise SynthesisError(f"re-check: simulated |e3| = {peak:.4g} exceeds the certified bound {cert.bound_e3:.4g}")
+    if not abs(peak - exact) <= 1e-6 * exact:
+        raise SynthesisError(f"re-check: the sign-matched input reached {peak:.6g}, not the l1 bound {exact:.6g}")
+    if exact > cert.bound_e3 * (1 + 1e-6):
+        raise SynthesisError(
+            f"re-check: the exact worst case |e3| = {exact:.4g} exceeds the certified bound {cert.bound_e3:.4g}"
+        )
     return out
+
+
+def _impulse_e3(Acl: np.ndarray, b: np.ndarray, tol: float = 1e-13, n_max: int = 200_000) -> np.ndarray:
+    """h_k = e_3^T Acl^k b until Acl^k has decayed below ``tol`` (relative)."""
+    out = []
+    x = np.asarray(b, float).copy()
+    scale = float(np.abs(x).max()) or 1.0
+    for _ in range(n_max):
+        out.append(x[2])
+        x = Acl @ x
+        if float(np.abs(x).max()) < tol * scale:
+            break
+    else:
+        raise SynthesisError(f"re-check: the impulse response has not decayed after {n_max} steps")
+    return np.array(out)
 
 
 def _int_e3(spec: ChannelSpec, h: float) -> np.ndarray:

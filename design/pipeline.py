@@ -360,12 +360,14 @@ def design_table(design: dict[str, Any]) -> str:
     """The comparison table printed by the CLI."""
     lines = [
         f"{'channel':<12} {'certified e3':>13} {'worst e3':>10} {'Gao exact':>10} {'noise Hinf':>11} "
-        f"{'disc. bound':>11} {'recheck':>8}"
+        f"{'disc. bound':>11} {'disc. worst':>11} {'recheck':>8}"
     ]
     for ch in design["observer"]:
         c, d, g = ch["continuous"], ch["discrete"], ch["gao_equal_noise"]
+        exact = (d["certificate"].get("recheck") or {}).get("exact_worst_e3", float("nan"))
         lines.append(
             f"{ch['channel']:<12} {c['certificate']['bound_e3']:>13.4g} {c['worst_case_e3']:>10.4g} "
-            f"{g['exact_e3']:>10.4g} {c['noise_hinf']:>11.4g} {d['certificate']['bound_e3']:>11.4g} {'ok':>8}"
+            f"{g['exact_e3']:>10.4g} {c['noise_hinf']:>11.4g} {d['certificate']['bound_e3']:>11.4g} "
+            f"{exact:>11.4g} {'ok':>8}"
         )
     return "\n".join(lines)

@@ -136,6 +136,24 @@ def test_discrete_design_is_certified_and_rechecked() -> None:
     Acl = discretize(s.A, 0.002) - np.outer(gains.L, [1, 0, 0])
     assert np.abs(np.linalg.eigvals(Acl)).max() <= 0.95 * (1 + 1e-6)
     assert cert.recheck["simulated_peak_e3"] <= cert.bound_e3
+    # the exact worst case (l1 norm of the impulse responses) is an upper bound of any
+    # admissible run: 200 random bang-bang input sequences never exceed it, and it is <= the
+    # certificate's bound (the ellipsoid contains every reachable error)
+    exact = cert.recheck["exact_worst_e3"]
+    assert exact <= cert.bound_e3
+    rng = np.random.default_rng(3)
+    h = 0.002
+    w_unit = np.array([s.g3_hat * h**3 / 6, s.g3_hat * h**2 / 2, h])
+    worst_random = 0.0
+    for _ in range(200):
+        e = np.zeros(3)
+        r = rng.uniform(*s.r_range, 2000)
+        G = s.G_bar * rng.choice([-1.0, 1.0], 2000)
+        v = s.noise_bound * rng.choice([-1.0, 1.0], 2000)
+        for k in range(2000):
+            e = Acl @ e - w_unit * r[k] * G[k] + gains.L * v[k]
+            worst_random = max(worst_random, abs(e[2]))
+    assert worst_random <= exact * (1 + 1e-9)
 
 
 def test_infeasible_noise_limit_is_diagnosed() -> None:
