@@ -1,9 +1,18 @@
-"""An independent second derivation of the same multibody tree with Pinocchio.
+"""Independent second derivations of the same multibody tree, for the checks.
 
-Pinocchio's numeric CRBA and RNEA (the ``pin`` wheel, a test-only dependency) run on a
-Pinocchio model built from the same :class:`KinematicTree` data (joint kinds, axes,
-placements, bodies), and the band forces come from Pinocchio's frame Jacobians, so none
-of the toolbox's symbolic code is reused. Used by the tests and the benchmark.
+- :func:`pinocchio_tree`: Pinocchio's numeric CRBA and RNEA (the ``pin`` wheel, a
+  test-only dependency) on a Pinocchio model built from the same :class:`KinematicTree`
+  data (joint kinds, axes, placements, bodies); the band forces come from Pinocchio's
+  frame Jacobians, so none of the toolbox's symbolic code is reused.
+- :func:`newton_euler_guard_rows`: the guard's rows of D ddq + H from Newton–Euler (the
+  paper's Eq. 3): for every body b, force m_b (a_b + g e_z) (world) and moment
+  J_b dw_b + w_b x J_b w_b about its centre of mass (body frame), with a_b, w_b, dw_b from
+  the forward kinematics only. A virtual displacement of the guard coordinates moves
+  everything rigidly with the guard, so (d'Alembert)
+  tau[guard position] = sum_b F_b (world) and
+  tau[guard angles] = E(eta_G)^T R_world_guard^T sum_b [(p_b - p_G) x F_b + R_world_b M_b].
+
+Used by the tests, the benchmark and notebook 01.
 """
 
 from __future__ import annotations
@@ -11,10 +20,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from aerobat.config import Config
-from aerobat.symbolic.kinematics import KinematicTree, build_tree
+from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.kinematics import KinematicTree, build_tree, forward_kinematics
+from aerobat.symbolic.spatial import euler_rate_to_body_omega, vee
 
 
 def _pin() -> Any:
@@ -99,3 +111,28 @@ def pinocchio_tree(cfg: Config, tree: KinematicTree | None = None) -> PinocchioT
         )
         anchor_frames.append((fg, fb))
     return PinocchioTree(cfg, model, model.createData(), tree.selection(), anchor_frames)
+
+
+def newton_euler_guard_rows(cfg: Config, tree: KinematicTree | None = None) -> ca.Function:
+    """``newton_euler_guard(q, dq, ddq) -> (F, tau_eta)``: the guard's position rows [N] and
+    angle rows [N m] of D ddq + H by Newton–Euler (module docstring)."""
+    tree = tree or build_tree(cfg)
+    q, dq, ddq = (ca.SX.sym(n, co.NQ) for n in ("q", "dq", "ddq"))
+
+    def ddt(expr: Any) -> Any:
+        return ca.jtimes(expr, q, dq) + ca.jtimes(expr, dq, ddq)
+
+    poses = forward_kinematics(tree, q)
+    guard = poses[tree.link_of("guard")]
+    F_sum, M_sum = ca.SX.zeros(3), ca.SX.zeros(3)  # M about the guard origin, world frame
+    for name, body in tree.bodies.items():
+        pose = poses[tree.link_of(name)]
+        p = pose.p + pose.R @ ca.DM(body.com)
+        w = vee(pose.R.T @ ca.jtimes(pose.R, q, dq))
+        F = body.mass * (ddt(ca.jtimes(p, q, dq)) + ca.DM([0, 0, cfg.environment.gravity]))
+        J = ca.DM(body.inertia)
+        F_sum += F
+        M_sum += ca.cross(p - guard.p, F) + pose.R @ (J @ ddt(w) + ca.cross(w, J @ w))
+    eta = q[[co.INDEX["guard_roll"], co.INDEX["guard_pitch"], co.INDEX["guard_yaw"]]]
+    tau_angles = euler_rate_to_body_omega(eta).T @ (guard.R.T @ M_sum)
+    return ca.Function("newton_euler_guard", [q, dq, ddq], [F_sum, tau_angles], ["q", "dq", "ddq"], ["F", "tau_eta"])

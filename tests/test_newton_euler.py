@@ -1,4 +1,5 @@
-"""The guard's rows of the Lagrangian equations equal Newton–Euler (paper Eq. 3).
+"""The guard's rows of the Lagrangian equations equal Newton–Euler (paper Eq. 3),
+:func:`aerobat.symbolic.crosscheck.newton_euler_guard_rows`.
 
 For every body b (guard, Aerobat's body, four wing segments): force m_b (a_b + g e_z)
 (world) and moment J_b dw_b + w_b x J_b w_b about its centre of mass (body frame), with
@@ -18,43 +19,14 @@ import casadi as ca
 import numpy as np
 
 from aerobat.symbolic import coordinates as co
-from aerobat.symbolic.kinematics import build_tree, forward_kinematics
+from aerobat.symbolic.crosscheck import newton_euler_guard_rows
+from aerobat.symbolic.kinematics import build_tree
 from aerobat.symbolic.spatial import euler_rate_to_body_omega, vee
 from conftest import random_state
 
 
-def _newton_euler_guard_rows(model) -> ca.Function:
-    cfg = model.config
-    tree = build_tree(cfg)
-    q, dq, ddq = (ca.SX.sym(n, 14) for n in ("q", "dq", "ddq"))
-
-    def ddt(expr):
-        return ca.jtimes(expr, q, dq) + ca.jtimes(expr, dq, ddq)
-
-    poses = forward_kinematics(tree, q)
-    guard = poses[tree.link_of("guard")]
-    F_sum = ca.SX.zeros(3)
-    M_sum = ca.SX.zeros(3)  # about the guard origin, world frame
-    for name, body in tree.bodies.items():
-        pose = poses[tree.link_of(name)]
-        p = pose.p + pose.R @ ca.DM(body.com)
-        v = ca.jtimes(p, q, dq)
-        a = ddt(v)
-        w = vee(pose.R.T @ ca.jtimes(pose.R, q, dq))
-        dw = ddt(w)
-        F = body.mass * (a + ca.DM([0, 0, cfg.environment.gravity]))
-        J = ca.DM(body.inertia)
-        M = J @ dw + ca.cross(w, J @ w)
-        F_sum += F
-        M_sum += ca.cross(p - guard.p, F) + pose.R @ M
-    eta = q[[co.INDEX["guard_roll"], co.INDEX["guard_pitch"], co.INDEX["guard_yaw"]]]
-    E = euler_rate_to_body_omega(eta)
-    tau_angles = E.T @ (guard.R.T @ M_sum)
-    return ca.Function("ne", [q, dq, ddq], [F_sum, tau_angles])
-
-
 def test_guard_rows_equal_newton_euler(paper_model) -> None:
-    ne = _newton_euler_guard_rows(paper_model)
+    ne = newton_euler_guard_rows(paper_model.config)
     rng = np.random.default_rng(9)
     pos = [co.INDEX[n] for n in ("guard_x", "guard_y", "guard_z")]
     ang = [co.INDEX[n] for n in ("guard_roll", "guard_pitch", "guard_yaw")]
