@@ -18,6 +18,7 @@ x_3* = h_G(x_1*, 0) - B_g u* (the guard's own equation at rest).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from scipy.optimize import lsq_linear
@@ -51,6 +52,26 @@ class HoverTrim:
     guard_bias: np.ndarray  # h_G(x_1*, 0): the guard's own gravity term at the trim [N, N m]
     dq_u: np.ndarray = field(default_factory=lambda: np.zeros(6))  # Aerobat's rates at phase 0
     method: str = "held body: cycle-mean forces with Aerobat held at its mean pose"
+
+    @staticmethod
+    def from_json(trim: dict[str, Any], es: ExtendedStateModel) -> HoverTrim:
+        """The trim saved in ``bounds.json`` / ``design.json`` (``trim`` table) as the object
+        the bounds take; the residuals are not saved (zeros) and the guard's gravity term is
+        recomputed from the model."""
+        q_f = np.asarray(trim["q_f"], float)
+        g_rows = [co.FREE.index(i) for i in co.GUARD]
+        return HoverTrim(
+            q_f=q_f,
+            u=np.asarray(trim["u"], float),
+            xi0=np.asarray(trim["xi0"], float),
+            x3=np.asarray(trim["x3"], float),
+            body_residual=np.zeros(6),
+            allocation_residual=np.zeros(6),
+            iterations=0,
+            guard_bias=np.array(es.guard_bias(q_f[g_rows], np.zeros(6))).ravel(),
+            dq_u=np.asarray(trim.get("dq_u", np.zeros(6)), float),
+            method=str(trim.get("method", "")),
+        )
 
 
 def hover_trim(

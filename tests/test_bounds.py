@@ -83,3 +83,22 @@ def test_free_body_bound_with_quasi_steady_aerodynamics(paper_config, setup) -> 
         warnings.simplefilter("ignore")
         G = disturbance_bound(m, trim, frequencies=[cfg.gait.frequency], method=DisturbanceMethod.FREE_BODY)
     assert np.all(np.isfinite(G.peak)) and G.norm_peak > 0
+
+
+def test_trim_reads_back_from_bounds_json(setup) -> None:
+    """HoverTrim.from_json(bounds.json's trim) restores every saved field exactly and the
+    guard's gravity term h_G(x_1*, 0) recomputed from the model (to 1e-12 relative)."""
+    import json
+
+    from aerobat.design.bounds import DisturbanceBound
+    from aerobat.design.trim import HoverTrim
+
+    es, trim = setup
+    G = DisturbanceBound(frequencies=[5.5], peak=[1.0] * 6, p99=[1.0] * 6, norm_peak=1.0, method="test")
+    g3 = g3_range(es, trim, tilt=0.3, inertia_uncertainty=0.1)
+    saved = json.loads(json.dumps(bounds_json(G, g3, trim, margin=1.2)))["trim"]
+    back = HoverTrim.from_json(saved, es)
+    for name in ("q_f", "u", "xi0", "x3", "dq_u"):
+        assert np.array_equal(getattr(back, name), getattr(trim, name)), name
+    assert back.method == trim.method
+    assert np.allclose(back.guard_bias, trim.guard_bias, rtol=1e-12, atol=1e-15)
