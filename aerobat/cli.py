@@ -125,6 +125,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--spec", type=Path, metavar="FILE", help="uncertainty spec TOML (default: the shipped default.toml)"
     )
     p.add_argument("--samples", type=int, metavar="N", help="number of draws (overrides the spec's)")
+    p.add_argument(
+        "--controller",
+        choices=["python", "c"],
+        help="the onboard law through CasADi (python) or the generated C through ctypes (c); overrides the spec's",
+    )
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--workers", type=int, metavar="N", help="LocalCluster workers (default: the CPU count)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="sweep folder (resumed if it exists)")
@@ -316,6 +321,10 @@ def _sweep(
     from aerobat.design.sweep import format_summary, load_spec, run_sweep
 
     spec = load_spec(spec_file)
+    if getattr(args, "controller", None) and args.command == "sweep":
+        spec = dataclasses.replace(spec, controller=args.controller)
+    if args.command == "demo":  # the demo flies its sweep with the generated C in the loop
+        spec = dataclasses.replace(spec, controller="c")
     if samples is not None:
         if samples < 1:
             raise ConfigError([f"--samples {samples}: must be >= 1"])
@@ -371,7 +380,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     print("== sweep")
     shutil.rmtree(args.out / "sweep", ignore_errors=True)  # the demo starts its sweep afresh
     _sweep(args.out, d, None, 24, args)
-    print(f"wrote {args.out}/sweep/ (runs.csv, summary.json, histograms.png, influence.png)")
+    print(
+        f"wrote {args.out}/sweep/ (runs.csv, summary.json, histograms.png, influence.png; the generated C in the loop)"
+    )
     return EXIT_OK
 
 

@@ -75,6 +75,10 @@ class CController:
         self._y = np.zeros(6, np.float32)
         self._f = np.zeros(nu, np.float32)
 
+    def reset(self) -> None:
+        """A fresh (zeroed) state, as after construction: the next run starts clean."""
+        self.state = CState()
+
     def __del__(self) -> None:
         shutil.rmtree(getattr(self, "_dir", ""), ignore_errors=True)
 

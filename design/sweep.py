@@ -103,6 +103,13 @@ SPEC_KEYS: dict[str, tuple[str, str, str, str, str]] = {
     "duration": ("float", "s", "> the scenario's settle_time", "the scenario's", "simulated time per draw"),
     "samples": ("int", "", ">= 1", "32", "number of draws (`--samples` overrides; may grow on a resume)"),
     "seed": ("int", "", ">= 0", "0", "draw i uses numpy.random.default_rng([seed, i])"),
+    "controller": (
+        "str",
+        "",
+        '"python" or "c"',
+        '"python"',
+        "the onboard law through CasADi, or the generated single-precision C through ctypes (`--controller`)",
+    ),
     "parameters": ("table", "", "keys below", "{}", "the distribution of each uncertain parameter"),
     "degradation.probability": ("float", "", "[0, 1]", "0", "probability that one thruster is degraded"),
     "degradation.scale": ("[float, float]", "", "0 <= lo <= hi", "[0.5, 0.8]", "its delivered/commanded range"),
@@ -144,6 +151,7 @@ class SweepSpec:
     seed: int = 0
     parameters: dict[str, Distribution] = field(default_factory=dict)
     degradation: Degradation = field(default_factory=Degradation)
+    controller: str = "python"  # or "c": the generated C in the loop
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -214,6 +222,9 @@ def spec_from_dict(raw: dict[str, Any], where: str = "sweep spec") -> SweepSpec:
         isinstance(sc, list) and len(sc) == 2 and all(isinstance(x, int | float) for x in sc) and 0 <= sc[0] <= sc[1]
     ):
         errors.append(f"degradation.scale = {sc!r}: must be [lo, hi] with 0 <= lo <= hi")
+    controller = raw.get("controller", "python")
+    if controller not in ("python", "c"):
+        errors.append(f"controller = {controller!r}: must be 'python' or 'c'")
     scenario = raw.get("scenario", "hover")
     if not isinstance(scenario, str):
         errors.append(f"scenario = {scenario!r}: must be a shipped scenario's name or a TOML file")
@@ -226,6 +237,7 @@ def spec_from_dict(raw: dict[str, Any], where: str = "sweep spec") -> SweepSpec:
         int(seed),
         params,
         Degradation(float(p), (float(sc[0]), float(sc[1]))),
+        str(controller),
     )
 
 
@@ -332,6 +344,7 @@ def bundle(model_dir: Path, design: dict[str, Any]) -> dict[str, Any]:
 
 
 _SIMULATORS: dict[str, Any] = {}  # per worker process: model hash + design hash + physical -> Simulator
+_C_CONTROLLERS: dict[str, Any] = {}  # per worker process: model hash + design hash -> CController
 
 
 def _simulator(b: dict[str, Any], physical: bool) -> Any:
@@ -346,6 +359,22 @@ def _simulator(b: dict[str, Any], physical: bool) -> Any:
             model = load_model(tmp)
         _SIMULATORS[key] = Simulator.build(model, b["design"], physical=physical)
     return _SIMULATORS[key]
+
+
+def _c_controller(b: dict[str, Any], sim: Any) -> Any:
+    """The generated C of the simulator's onboard law, compiled for this host (once per
+    worker), reset to a fresh state for each draw."""
+    from aerobat.codegen.esp_idf import build_component, write_component
+    from aerobat.codegen.sil import CController
+
+    key = b["model_hash"] + _design_hash(b["design"])
+    if key not in _C_CONTROLLERS:
+        with tempfile.TemporaryDirectory(prefix="aerobat-component-") as tmp:
+            write_component(build_component(sim.model, b["design"], "host", law=sim.law), Path(tmp))
+            _C_CONTROLLERS[key] = CController(Path(tmp))
+    ctrl = _C_CONTROLLERS[key]
+    ctrl.reset()
+    return ctrl
 
 
 def _design_hash(design: dict[str, Any]) -> str:
@@ -366,7 +395,8 @@ def run_draw(b: dict[str, Any], spec: SweepSpec, index: int) -> dict[str, Any]:
         row.update(params)
         sc = scenario_for(spec, load_scenario(spec.scenario), params, index)
         pert = perturbation_of(params, nu, nb)
-        r = sim.run(sc, perturbation=pert)
+        ctrl = _c_controller(b, sim) if spec.controller == "c" else None
+        r = sim.run(sc, ctrl, perturbation=pert)
         m = metrics(r, sim.design)
         e = np.linalg.norm(r.x1[r.t >= sc.settle_time, :3] - r.ref[r.t >= sc.settle_time, :3], axis=1)
         ea = r.x1[r.t >= sc.settle_time, 3:] - r.ref[r.t >= sc.settle_time, 3:]
@@ -602,6 +632,7 @@ def summarize(rows: list[dict[str, Any]], spec: SweepSpec) -> dict[str, Any]:
     worst = sorted(ok, key=lambda r: -float(r["rms_position_m"]))[:5]
     return {
         "scenario": spec.scenario,
+        "controller": spec.controller,
         "samples": n,
         "requirement": {"rms_position_m": REQUIREMENT["rms_position_m"], "rms_attitude_deg": 1.0},
         "success": {"meets_requirement": k, "rate": k / n if n else None, "wilson95": [lo, hi]},
@@ -706,7 +737,8 @@ def format_summary(s: dict[str, Any]) -> str:
     sr = s["success"]
     lo, hi = (100 * v for v in sr["wilson95"])
     lines = [
-        f"sweep of {s['samples']} draws ({s['scenario']}): {sr['meets_requirement']} meet the hover requirement "
+        f"sweep of {s['samples']} draws ({s['scenario']}, {s.get('controller', 'python')} controller): "
+        f"{sr['meets_requirement']} meet the hover requirement "
         f"(5 mm, 1 deg RMS): {100 * (sr['rate'] or 0):.0f} % [95 % CI {lo:.0f}-{hi:.0f} %]; "
         f"{s['lost']} lost control, {s['errors']} errors",
     ]

@@ -162,3 +162,19 @@ def test_an_existing_cluster_by_its_address_and_an_unreachable_one_writes_nothin
     with pytest.raises(SweepError, match="cannot reach the Dask scheduler"):
         run_sweep(d, design, spec, tmp_path / "nowhere", scheduler="tcp://127.0.0.1:9", progress=False)
     assert not (tmp_path / "nowhere").exists()
+
+
+def test_the_generated_c_flies_the_draws(saved, tmp_path) -> None:
+    """controller = "c": each worker generates and compiles the C component of the law once
+    and flies every draw with it through ctypes (reset between draws). The same draws
+    with the Python law: equal parameters, RMS errors within 15 % (the SIL tolerance of
+    tests/test_codegen.py's hover comparison; float32 against float64)."""
+    d, design = saved
+    spec = _small(2)
+    py = run_sweep(d, design, spec, tmp_path / "py", workers=1, progress=False)
+    c = run_sweep(d, design, dataclasses.replace(spec, controller="c"), tmp_path / "c", workers=1, progress=False)
+    assert [r["status"] for r in c.rows] == ["ok", "ok"], [r["error"] for r in c.rows]
+    for a, b in zip(py.rows, c.rows, strict=True):
+        assert a["aero_scale"] == b["aero_scale"]
+        for k in ("rms_position_m", "rms_attitude_rad"):
+            assert b[k] == pytest.approx(a[k], rel=0.15), k
