@@ -640,6 +640,9 @@ def summarize(rows: list[dict[str, Any]], spec: SweepSpec) -> dict[str, Any]:
         "lost": sum(r["status"] == "lost" for r in rows),
         "errors": sum(r["status"] == "error" for r in rows),
         "quantiles": q,
+        "influence_on_rms_position": [
+            {"parameter": c, "spearman_rho": rho, "p_value": pv} for c, rho, pv in influence(rows)[:5]
+        ],
         "worst_draws": [{kk: r[kk] for kk in r if kk != "error"} for r in worst],
         "failures": [
             {"index": r["index"], "status": r["status"], "error": r["error"]} for r in rows if r["status"] != "ok"
@@ -647,8 +650,11 @@ def summarize(rows: list[dict[str, Any]], spec: SweepSpec) -> dict[str, Any]:
     }
 
 
-def influence(rows: list[dict[str, Any]], metric: str = "rms_position_m") -> list[tuple[str, float]]:
-    """Parameters ranked by |Spearman rank correlation| with ``metric`` over the ok draws."""
+def influence(rows: list[dict[str, Any]], metric: str = "rms_position_m") -> list[tuple[str, float, float]]:
+    """(parameter, Spearman rank correlation with ``metric``, its two-sided p-value) over the
+    ok draws, by decreasing |rho|. With a few tens of draws and tens of parameters, some
+    |rho| ~ 0.4 arise by chance: read them with their p-values (and the number of
+    parameters tested)."""
     from scipy.stats import spearmanr
 
     ok = [r for r in rows if r["status"] == "ok"]
@@ -664,9 +670,10 @@ def influence(rows: list[dict[str, Any]], metric: str = "rms_position_m") -> lis
         x = np.array([float(r[c]) for r in ok])
         if np.ptp(x) == 0 or np.ptp(y) == 0:
             continue
-        rho = float(spearmanr(x, y).statistic)
+        res = spearmanr(x, y)
+        rho, pv = float(res.statistic), float(res.pvalue)
         if math.isfinite(rho):
-            out.append((c, rho))
+            out.append((c, rho, pv))
     return sorted(out, key=lambda t: -abs(t[1]))
 
 
@@ -693,16 +700,19 @@ def figures(rows: list[dict[str, Any]], out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "histograms.png.tmp.png", dpi=110)
     os.replace(out / "histograms.png.tmp.png", out / "histograms.png")
-    top = influence(rows)[:3]
+    ranked = influence(rows)
+    top = ranked[:3]
     fig = Figure(figsize=(4 * max(1, len(top)), 3.4))
     ax = fig.subplots(1, max(1, len(top)), squeeze=False)
-    for a, (c, rho) in zip(ax[0], top, strict=False):
+    for a, (c, rho, pv) in zip(ax[0], top, strict=False):
         a.scatter([float(r[c]) for r in ok], [1e3 * float(r["rms_position_m"]) for r in ok], s=12)
         a.set_xlabel(c)
         a.set_ylabel("RMS position error [mm]")
-        a.set_title(f"Spearman rho = {rho:+.2f}")
+        a.set_title(f"Spearman rho = {rho:+.2f} (p = {pv:.2g})", fontsize=10)
     if not top:
         ax[0][0].text(0.5, 0.5, "too few completed draws", ha="center", va="center")
+    else:
+        fig.suptitle(f"{len(ok)} draws, {len(ranked)} parameters ranked: the three largest |rho|", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "influence.png.tmp.png", dpi=110)
     os.replace(out / "influence.png.tmp.png", out / "influence.png")

@@ -178,3 +178,26 @@ def test_the_generated_c_flies_the_draws(saved, tmp_path) -> None:
         assert a["aero_scale"] == b["aero_scale"]
         for k in ("rms_position_m", "rms_attitude_rad"):
             assert b[k] == pytest.approx(a[k], rel=0.15), k
+
+
+def test_influence_ranks_a_monotone_parameter_first() -> None:
+    """Spearman's rho of a strictly monotone relation is exactly 1 (closed form: the ranks
+    coincide); a parameter held fixed is not ranked; lost draws are left out."""
+    from aerobat.design.sweep import influence
+
+    rng = np.random.default_rng(0)
+    rows = [
+        {
+            "index": i,
+            "status": "ok",
+            "error": "",
+            "aero_scale": 0.8 + 0.02 * i,
+            "gait_rate": 1.0,
+            "mocap_latency": float(rng.uniform(0.002, 0.01)),
+            "rms_position_m": 1e-3 * (1 + i) ** 2,
+        }
+        for i in range(20)
+    ] + [{"index": 20, "status": "lost", "error": "x", "aero_scale": "", "rms_position_m": ""}]
+    ranked = influence(rows)
+    assert ranked[0][0] == "aero_scale" and ranked[0][1] == pytest.approx(1.0) and ranked[0][2] < 1e-6
+    assert "gait_rate" not in [r[0] for r in ranked] and len(ranked) == 2
