@@ -7,6 +7,7 @@ Exit codes: 0 success, 1 a stage failed (missing or corrupt artefact), 2 bad inp
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,6 +20,7 @@ from aerobat.errors import AerobatError, ArtefactError, ConfigError
 if TYPE_CHECKING:
     from aerobat.design.onboard import OnboardLaw
     from aerobat.design.simulate import Simulator
+    from aerobat.design.sweep import SweepSpec
     from aerobat.symbolic.model import Model
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -246,14 +248,9 @@ def _simulate(
     sim = sim or Simulator.build(model, design)
     ctrl = None
     if controller == "c":
-        import tempfile
-
-        from aerobat.codegen.esp_idf import build_component, write_component
         from aerobat.codegen.sil import CController
 
-        with tempfile.TemporaryDirectory() as tmp:
-            write_component(build_component(model, design, "host", law=sim.law), Path(tmp))
-            ctrl = CController(Path(tmp))
+        ctrl = CController.from_law(model, design, sim.law)
     r = sim.run(sc, ctrl, progress=sys.stderr.isatty())
     with atomic_folder(out) as tmp:
         m = write_results(r, design, sim.es, tmp)
@@ -314,40 +311,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _sweep(
-    model_dir: Path, design: dict, spec_file: Path | None, samples: int | None, args: argparse.Namespace
+    model_dir: Path, design: dict, spec: SweepSpec, out: Path, scheduler: str | None, workers: int | None
 ) -> dict:
-    import dataclasses
+    from aerobat.design.sweep import format_summary, run_sweep
 
-    from aerobat.design.sweep import format_summary, load_spec, run_sweep
-
-    spec = load_spec(spec_file)
-    if getattr(args, "controller", None) and args.command == "sweep":
-        spec = dataclasses.replace(spec, controller=args.controller)
-    if args.command == "demo":  # the demo flies its sweep with the generated C in the loop
-        spec = dataclasses.replace(spec, controller="c")
-    if samples is not None:
-        if samples < 1:
-            raise ConfigError([f"--samples {samples}: must be >= 1"])
-        spec = dataclasses.replace(spec, samples=samples)
-    workers = getattr(args, "workers", None)
     if workers is not None and workers < 1:
         raise ConfigError([f"--workers {workers}: must be >= 1"])
-    r = run_sweep(
-        model_dir,
-        design,
-        spec,
-        args.out if args.command == "sweep" else args.out / "sweep",
-        scheduler=getattr(args, "scheduler", None),
-        workers=workers,
-        progress=sys.stderr.isatty(),
-    )
+    r = run_sweep(model_dir, design, spec, out, scheduler=scheduler, workers=workers, progress=sys.stderr.isatty())
     print(format_summary(r.summary))
     print(f"  {r.computed} draws run now, {len(r.rows) - r.computed} found done")
     return r.summary
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    _sweep(args.model, _read_json(args.design, "design"), args.spec, args.samples, args)
+    from aerobat.design.sweep import load_spec
+
+    spec = load_spec(args.spec)
+    if args.controller:
+        spec = dataclasses.replace(spec, controller=args.controller)
+    if args.samples is not None:
+        if args.samples < 1:
+            raise ConfigError([f"--samples {args.samples}: must be >= 1"])
+        spec = dataclasses.replace(spec, samples=args.samples)
+    _sweep(args.model, _read_json(args.design, "design"), spec, args.out, args.scheduler, args.workers)
     print(f"wrote {args.out}/ (runs.csv, sweep.json, summary.json, histograms.png, influence.png)")
     return EXIT_OK
 
@@ -379,7 +365,11 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     print("== sweep")
     shutil.rmtree(args.out / "sweep", ignore_errors=True)  # the demo starts its sweep afresh
-    _sweep(args.out, d, None, 24, args)
+    from aerobat.design.sweep import load_spec
+
+    # 24 draws of the shipped spec, flown with the generated C in the loop
+    spec = dataclasses.replace(load_spec(), samples=24, controller="c")
+    _sweep(args.out, d, spec, args.out / "sweep", None, None)
     print(
         f"wrote {args.out}/sweep/ (runs.csv, summary.json, histograms.png, influence.png; the generated C in the loop)"
     )

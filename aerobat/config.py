@@ -44,12 +44,26 @@ AERO_MODELS = ("unsteady", "quasi_steady", "none")
 AERO_MODEL = "aero model"
 
 
-def _f(doc: str, unit: str = "", check: str = FINITE, default: Any = dataclasses.MISSING) -> Any:
-    """A dataclass field carrying its documentation, unit and validity rule."""
-    md = {"doc": doc, "unit": unit, "check": check}
+def documented(
+    doc: str,
+    unit: str = "",
+    check: str = FINITE,
+    default: Any = dataclasses.MISSING,
+    default_factory: Any = dataclasses.MISSING,
+    **extra: str,
+) -> Any:
+    """A dataclass field carrying its documentation, unit and validity rule (``metadata``:
+    read by the validator here and by :mod:`aerobat.reference`). The schemas of the
+    scenarios and the design spec use it too, with their rules as text."""
+    md = {"doc": doc, "unit": unit, "check": check, **extra}
+    if default_factory is not dataclasses.MISSING:
+        return field(default_factory=default_factory, metadata=md)
     if default is dataclasses.MISSING:
         return field(metadata=md)
     return field(default=default, metadata=md)
+
+
+_f = documented  # the short name this module's schema uses
 
 
 @dataclass(frozen=True)
@@ -240,7 +254,8 @@ def preset_text(name: str) -> str:
     return (resources.files("aerobat") / "presets" / f"{name}.toml").read_text()
 
 
-def _parse_toml(text: str, where: str) -> dict[str, Any]:
+def parse_toml(text: str, where: str) -> dict[str, Any]:
+    """TOML text as a dict; invalid TOML is a :class:`ConfigError` naming ``where``."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -275,12 +290,12 @@ def load_config(preset: str | None = None, config_file: str | Path | None = None
         path = Path(config_file)
         if not path.is_file():
             raise ConfigError([f"--config {str(path)!r}: no such file"])
-        user = _parse_toml(path.read_text(), str(path))
+        user = parse_toml(path.read_text(), str(path))
     base_name = preset or user.pop("preset", None) or "paper"
     user.pop("preset", None)
     if not isinstance(base_name, str):
         raise ConfigError([f"preset = {base_name!r}: must be a preset name ({', '.join(preset_names())})"])
-    raw = _merge(_parse_toml(preset_text(base_name), f"preset {base_name!r}"), user)
+    raw = _merge(parse_toml(preset_text(base_name), f"preset {base_name!r}"), user)
     return config_from_dict(raw)
 
 

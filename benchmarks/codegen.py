@@ -21,6 +21,7 @@ Run: .venv/bin/python benchmarks/codegen.py
 
 from __future__ import annotations
 
+import ctypes
 import subprocess
 import sys
 import tempfile
@@ -29,9 +30,8 @@ from pathlib import Path
 
 from aerobat.codegen import targets as T
 from aerobat.codegen.esp_idf import build_component, write_component
-from aerobat.codegen.sil import STRICT
+from aerobat.codegen.sil import STRICT, CState
 from aerobat.config import load_config
-from aerobat.design.onboard import NX
 from aerobat.design.pipeline import DesignSpec, run_bounds, run_design
 from aerobat.symbolic.model import derive
 
@@ -67,7 +67,7 @@ def main() -> None:
         rep = T.compile_objects(ours, tmp / f"obj-{tgt}", tgt)
         top = sorted(rep.stack.items(), key=lambda kv: -kv[1])[:3]
         print(f"{tgt}: .text {rep.text} B, .data {rep.data} B, .bss {rep.bss} B; largest stack frames {top}")
-    state = 4 * (NX + 6 + 1)
+    state = ctypes.sizeof(CState)
     work = comp.generated.work
     wt = 4 * max(v["sz_w"] for k, v in work.items() if k.startswith("aerobat_gen_thrust"))
     wo = 4 * work["aerobat_gen_observe"]["sz_w"]

@@ -96,8 +96,7 @@ def shared_reciprocals(src: str) -> str:
     replace: dict[int, list[tuple[str, str]]] = {}
     k = 0
     for (d, _), at in uses.items():
-        n_div = sum(len([x for x in _DIV_VAR_RE.findall(lines[i]) if x == d]) for i in set(at))
-        if n_div < 2:
+        if len(at) < 2:  # at: one entry per division by this version of d
             continue
         r = f"aerobat_r{k}"
         k += 1
@@ -146,7 +145,6 @@ _INLINE_FMIN = """static inline casadi_real casadi_fmin(casadi_real x, casadi_re
 class GeneratedC:
     source: str
     header: str
-    divisions: int  # in the functions' code, each counted once
     work: dict[str, dict[str, int]]  # per function: sz_arg, sz_res, sz_iw, sz_w
     ops: dict[str, dict[str, int]]  # per function: divisions, square_roots
 
@@ -187,7 +185,7 @@ def generate(functions: list[ca.Function], name: str, banner: str, float_pass: b
         f.name(): {"sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "sz_iw": f.sz_iw(), "sz_w": f.sz_w()} for f in functions
     }
     ops = {f.name(): operation_counts(src, f.name()) for f in functions}
-    return GeneratedC(banner + src, banner + hdr, sum(o["divisions"] for o in ops.values()), work, ops)
+    return GeneratedC(banner + src, banner + hdr, work, ops)
 
 
 def operation_counts(src: str, name: str) -> dict[str, int]:

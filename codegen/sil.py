@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -58,9 +59,9 @@ class CState(ctypes.Structure):
 class CController:
     """The compiled component as a simulation controller (``tick``) and for test vectors."""
 
-    def __init__(self, component: Path, nx: int = NX, nu: int = 6) -> None:
-        if (nx, nu) != (NX, 6):
-            raise FirmwareBuildError(f"the ctypes mirror is for NX = {NX}, NU = 6, not {nx}, {nu}")
+    _BITS = 1 << np.arange(6)  # valid flags -> the C API's measurement mask
+
+    def __init__(self, component: Path) -> None:
         self._dir = tempfile.mkdtemp(prefix="aerobat-sil-")
         lib = compile_host(Path(component), Path(self._dir) / "libaerobat_guard.so")
         self.lib = ctypes.CDLL(str(lib))
@@ -69,42 +70,45 @@ class CController:
         self.lib.aerobat_thrust.restype = ctypes.c_uint32
         self.lib.aerobat_step.argtypes = [ctypes.POINTER(CState), fp, ctypes.c_uint32, ctypes.c_float]
         self.lib.aerobat_step.restype = ctypes.c_uint32
-        self.lib.aerobat_init.argtypes = [ctypes.POINTER(CState), fp]
-        self.state = CState()
-        self._ref = np.zeros(18, np.float32)
-        self._y = np.zeros(6, np.float32)
-        self._f = np.zeros(nu, np.float32)
+        # buffers and their pointers made once: the per-tick calls only copy into them
+        self._ref, self._y, self._f = np.zeros(18, np.float32), np.zeros(6, np.float32), np.zeros(6, np.float32)
+        self._ref_p, self._y_p, self._f_p = (a.ctypes.data_as(fp) for a in (self._ref, self._y, self._f))
+        self.reset()
+
+    @classmethod
+    def from_law(cls, model: Any, design: dict[str, Any], law: Any = None) -> CController:
+        """Generate the host component of ``law`` (default: the design's onboard law) into a
+        temporary folder and compile it."""
+        from aerobat.codegen.esp_idf import build_component, write_component
+
+        with tempfile.TemporaryDirectory(prefix="aerobat-component-") as tmp:
+            write_component(build_component(model, design, "host", law=law), Path(tmp))
+            return cls(Path(tmp))
 
     def reset(self) -> None:
         """A fresh (zeroed) state, as after construction: the next run starts clean."""
         self.state = CState()
+        self._state_p = ctypes.byref(self.state)
+        self._xhat = np.ctypeslib.as_array(self.state.xhat)
 
     def __del__(self) -> None:
         shutil.rmtree(getattr(self, "_dir", ""), ignore_errors=True)
 
-    @staticmethod
-    def _p(a: np.ndarray) -> ctypes._Pointer[ctypes.c_float]:
-        return a.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
-
-    def init(self, pose: np.ndarray) -> None:
-        p = np.asarray(pose, np.float32)
-        self.lib.aerobat_init(ctypes.byref(self.state), self._p(p))
-
     def thrust(self, ref: np.ndarray) -> tuple[np.ndarray, int]:
         self._ref[:] = ref
-        st = self.lib.aerobat_thrust(ctypes.byref(self.state), self._p(self._ref), self._p(self._f))
+        st = self.lib.aerobat_thrust(self._state_p, self._ref_p, self._f_p)
         return self._f.astype(float), int(st)
 
     def step(self, y: np.ndarray, valid_mask: int, dt: float) -> int:
         self._y[:] = y
-        return int(self.lib.aerobat_step(ctypes.byref(self.state), self._p(self._y), valid_mask, dt))
+        return int(self.lib.aerobat_step(self._state_p, self._y_p, valid_mask, dt))
 
     @property
     def xhat(self) -> np.ndarray:
-        return np.ctypeslib.as_array(self.state.xhat).astype(float)
+        return self._xhat.astype(float)
 
     def set_xhat(self, xhat: np.ndarray) -> None:
-        np.ctypeslib.as_array(self.state.xhat)[:] = np.asarray(xhat, np.float32)
+        self._xhat[:] = xhat
 
     def tick(
         self, xhat: np.ndarray, ref: np.ndarray, y: np.ndarray, valid: np.ndarray, dt: float
@@ -114,6 +118,6 @@ class CController:
         each call so the first call starts from the simulation's initial estimate."""
         self.set_xhat(xhat)
         u, st_t = self.thrust(ref)
-        mask = int(sum(1 << k for k in range(6) if valid[k] > 0.5))
+        mask = int(self._BITS @ (np.asarray(valid) > 0.5))
         st_o = self.step(y, mask, dt)
         return u, self.xhat, st_t | st_o

@@ -20,12 +20,12 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from aerobat.codegen.sil import FirmwareBuildError
+from aerobat.codegen.sil import SOURCES, STRICT, FirmwareBuildError
 
 ARM_CC = "arm-none-eabi-gcc"
 XTENSA_CC = "xtensa-lx106-elf-gcc"
 QEMU = "qemu-system-arm"
-WARN = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-Wfloat-conversion", "-Wshadow")
+WARN = STRICT  # the host build's strict flags (sil.py)
 ARM_CPU = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16")
 PICOLIBC = ("--specs=picolibc.specs", "--oslib=semihost", "--crt0=semihost")
 ARM_MEMORY = (
@@ -36,7 +36,6 @@ ARM_MEMORY = (
 )
 XTENSA = ("-mlongcalls", "-ffreestanding")
 ICOUNT_SHIFT = 8
-SOURCES = ("src/aerobat_gen.c", "src/aerobat_guard.c")
 XTENSA_MATH_SHIM = """/* shim for the compile check: Debian's lx106 toolchain ships no C library headers */
 #ifndef AEROBAT_SHIM_MATH_H
 #define AEROBAT_SHIM_MATH_H

@@ -76,6 +76,7 @@ def extended_state_model(model: Model) -> ExtendedStateModel:
         "guard_bias": ca.Function("guard_bias", [x1, x2], [h], ["x1", "x2"], ["h_G"]),
     }
     x3, G = _true_disturbance(model, fns["guard_mass_matrix"], fns["guard_bias"], model["plant"])
+    assert G is not None
     fns["true_disturbance"], fns["disturbance_rate"] = x3, G
     return ExtendedStateModel(**fns)
 
@@ -86,8 +87,9 @@ def _true_disturbance(
     guard_bias: ca.Function,
     plant: ca.Function,
     name: str = "true_disturbance",
-) -> tuple[ca.Function, ca.Function]:
-    """x_3 = M_G ddq_g + h_G - B_g u and its rate along ``plant(x, u, t, *extra)``."""
+    with_rate: bool = True,
+) -> tuple[ca.Function, ca.Function | None]:
+    """x_3 = M_G ddq_g + h_G - B_g u and (``with_rate``) its rate along ``plant(x, u, t, *extra)``."""
     x = ca.SX.sym("x", plant.size_in(0)[0])
     u, t = ca.SX.sym("u", plant.size_in(1)[0]), ca.SX.sym("t")
     extra_names = [plant.name_in(k) for k in range(3, plant.n_in())]
@@ -99,16 +101,16 @@ def _true_disturbance(
     qg = x[g_idx]
     B = model.thrust_map(full_coordinates(x, model["gait"](t))[0])[co.GUARD, :]
     x3 = guard_mass_matrix(qg) @ dxg + guard_bias(qg, xg) - B @ u
-    G = ca.jtimes(x3, x, dx) + ca.jacobian(x3, t)
     ins, names = [x, u, t, *extra], ["x", "u", "t", *extra_names]
-    return (
-        ca.Function(name, ins, [ca.cse(x3)], names, ["x3"]),
-        ca.Function("disturbance_rate", ins, [ca.cse(G)], names, ["G"]),
-    )
+    x3_fn = ca.Function(name, ins, [ca.cse(x3)], names, ["x3"])
+    if not with_rate:
+        return x3_fn, None
+    G = ca.jtimes(x3, x, dx) + ca.jacobian(x3, t)
+    return x3_fn, ca.Function("disturbance_rate", ins, [ca.cse(G)], names, ["G"])
 
 
 def true_disturbance_along(
     model: Model, es: ExtendedStateModel, plant: ca.Function, name: str = "true_disturbance"
 ) -> ca.Function:
     """``name(x, u, t, *extra) -> x3`` along another plant (e.g. with a wind input)."""
-    return _true_disturbance(model, es.guard_mass_matrix, es.guard_bias, plant, name)[0]
+    return _true_disturbance(model, es.guard_mass_matrix, es.guard_bias, plant, name, with_rate=False)[0]

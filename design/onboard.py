@@ -65,14 +65,17 @@ Tests compare it with bounded-variable least squares (BVLS).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
 from aerobat.design.controller import Structure
-from aerobat.design.extended_state import ExtendedStateModel
+from aerobat.design.extended_state import ExtendedStateModel, extended_state_model
 from aerobat.symbolic.spatial import euler_rate_to_body_omega, rot_zyx
+
+if TYPE_CHECKING:
+    from aerobat.symbolic.model import Model
 
 NG = 6
 NX = 4 * NG  # xhat_1, xhat_2, xhat_3, xbar_3 (xhat_3 low-passed)
@@ -150,9 +153,7 @@ class OnboardParameters:
             f_min=np.asarray(f_min, float),
             f_max=np.asarray(f_max, float),
             guard_mass=float(guard.mass),
-            guard_inertia=np.diag(np.asarray(guard.inertia, float))
-            if np.ndim(guard.inertia) == 1
-            else np.asarray(guard.inertia, float),
+            guard_inertia=np.asarray(guard.inertia, float),  # the config stores 3x3
         )
 
 
@@ -162,11 +163,11 @@ class OnboardLaw:
 
     thrust: ca.Function
     observe: ca.Function
-    tick: ca.Function
+    tick: ca.Function  # thrust, then observe with that thrust: (xhat, ref, y, valid, dt) -> u, xhat_next, status
     # the pieces of thrust that the firmware runs (pre, refine x allocation_refine, post)
     thrust_pre: ca.Function
     thrust_refine: ca.Function
-    thrust_post: ca.Function  # thrust, then observe with that thrust: (xhat, ref, y, valid, dt) -> u, xhat_next, status
+    thrust_post: ca.Function
     params: OnboardParameters
 
     def initial_estimate(self, y: np.ndarray, x3: np.ndarray) -> np.ndarray:
@@ -297,6 +298,19 @@ def allocate_bounded(
     return BoundedAllocation(np.asarray(W, float), np.asarray(lo), np.asarray(hi), passes, weights)(w, refine)
 
 
+def onboard_law(model: Model, design: dict[str, Any], es: ExtendedStateModel | None = None) -> OnboardLaw:
+    """The law the firmware runs for ``model`` and ``design`` (design.json): the one
+    definition the simulator and the code generator share. ``es``: the model's
+    extended-state model when the caller has it already."""
+    from aerobat.symbolic.thrusters import wrench_matrix
+
+    cfg = model.config
+    lo = np.array([t.f_min for t in cfg.thrusters])
+    hi = np.array([t.f_max for t in cfg.thrusters])
+    params = OnboardParameters.from_design(design, wrench_matrix(cfg), lo, hi, cfg.guard)
+    return build_onboard_law(es or extended_state_model(model), params)
+
+
 def build_onboard_law(es: ExtendedStateModel, params: OnboardParameters) -> OnboardLaw:
     """Build ``thrust`` and ``observe`` (module docstring) from the extended-state model."""
     P = params
@@ -369,7 +383,6 @@ def build_onboard_law(es: ExtendedStateModel, params: OnboardParameters) -> Onbo
     thrust = ca.Function("aerobat_thrust", [xhat, ref], [u, status_t], ["xhat", "ref"], ["u", "status"])
 
     # --- observer -----------------------------------------------------------------
-    n_u = P.W.shape[1]
     u_in = ca.SX.sym("u", n_u)
     y = ca.SX.sym("y", NG)
     valid = ca.SX.sym("valid", NG)
@@ -442,10 +455,12 @@ def build_onboard_law(es: ExtendedStateModel, params: OnboardParameters) -> Onbo
     yk, vk, dtk = ca.SX.sym("y", NG), ca.SX.sym("valid", NG), ca.SX.sym("dt")
     uk, st_t = thrust(xhat, ref)
     xn, st_o = observe(xhat, uk, yk, vk, dtk)
+    out_k = ca.cse(ca.vertcat(uk, xn, st_o + st_t))  # thrust and observe share subexpressions
+    nu_k = uk.numel()
     tick = ca.Function(
         "aerobat_tick",
         [xhat, ref, yk, vk, dtk],
-        [uk, xn, st_o + st_t],
+        [out_k[:nu_k], out_k[nu_k : nu_k + NX], out_k[nu_k + NX]],
         ["xhat", "ref", "y", "valid", "dt"],
         ["u", "xhat_next", "status"],
     )

@@ -8,15 +8,15 @@ re-checked, and the comparison with Gao's bandwidth ESO at equal noise gain.
 
 from __future__ import annotations
 
-import tomllib
 import warnings
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from aerobat import __version__
+from aerobat.config import documented, parse_toml
 from aerobat.design.bounds import DisturbanceMethod, bounds_json, disturbance_bound, g3_range
 from aerobat.design.certificate import recheck
 from aerobat.design.controller import closed_loop_eigs, pd_gains_lqr, structure_for_rank
@@ -45,112 +45,72 @@ class DesignSpec:
     field's meaning, unit and valid range is in its metadata (docs/configuration.md is
     generated from it); ``__post_init__`` enforces the ranges."""
 
-    sample_time: float = field(
+    sample_time: float = documented(
+        "firmware control period T_s; the discrete observer is designed and certified at it",
+        "s",
+        "(0, 0.1)",
         default=0.002,
-        metadata={
-            "doc": "firmware control period T_s; the discrete observer is designed and certified at it",
-            "unit": "s",
-            "check": "(0, 0.1)",
-        },
     )
-    decay: float = field(
+    decay: float = documented(
+        "minimum decay rate of the observer error (alpha-stability)",
+        "1/s",
+        "> 0 and < radius_factor / sample_time",
         default=2.0,
-        metadata={
-            "doc": "minimum decay rate of the observer error (alpha-stability)",
-            "unit": "1/s",
-            "check": "> 0 and < radius_factor / sample_time",
-        },
     )
-    radius_factor: float = field(
+    radius_factor: float = documented(
+        "largest continuous observer pole |s| as a fraction of 1/sample_time (0.2: DESIGN.md §6); "
+        "half of it is the channel's reference bandwidth (scaling)",
+        "",
+        "(0, 1]",
         default=0.2,
-        metadata={
-            "doc": "largest continuous observer pole |s| as a fraction of 1/sample_time (0.2: DESIGN.md §6); "
-            "half of it is the channel's reference bandwidth (scaling)",
-            "unit": "",
-            "check": "(0, 1]",
-        },
     )
-    disk_radius: float = field(
-        default=0.97,
-        metadata={"doc": "the discrete observer's poles lie within |z| <= this", "unit": "", "check": "(0, 1)"},
+    disk_radius: float = documented("the discrete observer's poles lie within |z| <= this", "", "(0, 1)", default=0.97)
+    noise_position: float = documented(
+        "bound on the position measurement noise that the observer certificate covers", "m", ">= 0", default=3e-4
     )
-    noise_position: float = field(
-        default=3e-4,
-        metadata={
-            "doc": "bound on the position measurement noise that the observer certificate covers",
-            "unit": "m",
-            "check": ">= 0",
-        },
+    noise_attitude: float = documented(
+        "bound on the attitude measurement noise that the observer certificate covers", "rad", ">= 0", default=0.0035
     )
-    noise_attitude: float = field(
-        default=0.0035,
-        metadata={
-            "doc": "bound on the attitude measurement noise that the observer certificate covers",
-            "unit": "rad",
-            "check": ">= 0",
-        },
+    G_margin: float = documented(
+        "factor on the identified peak |G| = |dx_3/dt|: the design's G_bar = G_margin x peak", "", ">= 1", default=1.2
     )
-    G_margin: float = field(
-        default=1.2,
-        metadata={
-            "doc": "factor on the identified peak |G| = |dx_3/dt|: the design's G_bar = G_margin x peak",
-            "unit": "",
-            "check": ">= 1",
-        },
-    )
-    tilt: float = field(
+    tilt: float = documented(
+        "hover envelope |roll|, |pitch| over which the range of g_3 is sampled; also the tilt limit "
+        "of the cascaded law",
+        "rad",
+        "(0, 1.2)",
         default=0.3,
-        metadata={
-            "doc": "hover envelope |roll|, |pitch| over which the range of g_3 is sampled; also the tilt limit "
-            "of the cascaded law",
-            "unit": "rad",
-            "check": "(0, 1.2)",
-        },
     )
-    inertia_uncertainty: float = field(
-        default=0.1,
-        metadata={
-            "doc": "relative uncertainty of the guard's mass and inertia, widening the range of g_3",
-            "unit": "",
-            "check": ">= 0",
-        },
+    inertia_uncertainty: float = documented(
+        "relative uncertainty of the guard's mass and inertia, widening the range of g_3", "", ">= 0", default=0.1
     )
-    G_method: str = field(
+    G_method: str = documented(
+        "how |G| is identified (bounds.py): 'free_body', guard held and Aerobat free in its bands "
+        "(the trim is then refined on the free body's periodic orbit), or 'held_body', guard and Aerobat "
+        "held at the trim",
+        "",
+        "one of held_body, free_body",
         default="free_body",
-        metadata={
-            "doc": "how |G| is identified (bounds.py): 'free_body', guard held and Aerobat free in its bands "
-            "(the trim is then refined on the free body's periodic orbit), or 'held_body', guard and Aerobat "
-            "held at the trim",
-            "unit": "",
-            "check": "one of held_body, free_body",
-        },
     )
-    position_bandwidth: float = field(
+    position_bandwidth: float = documented(
+        "natural frequency w of the position loops: LQR with q_p = w^4, q_d = 0, r = 1, so K_p = w^2, K_d = sqrt(2) w",
+        "rad/s",
+        "> 0",
         default=4.0,
-        metadata={
-            "doc": "natural frequency w of the position loops: LQR with q_p = w^4, q_d = 0, r = 1, "
-            "so K_p = w^2, K_d = sqrt(2) w",
-            "unit": "rad/s",
-            "check": "> 0",
-        },
     )
-    attitude_bandwidth: float = field(
+    attitude_bandwidth: float = documented(
+        "the same for the attitude loops; a quarter of it is the bandwidth of the low-pass filter "
+        "of the disturbance estimate used in the compensation (onboard.py)",
+        "rad/s",
+        "> 0",
         default=10.0,
-        metadata={
-            "doc": "the same for the attitude loops; a quarter of it is the bandwidth of the low-pass filter "
-            "of the disturbance estimate used in the compensation (onboard.py)",
-            "unit": "rad/s",
-            "check": "> 0",
-        },
     )
-    thrust_uncertainty: float = field(
+    thrust_uncertainty: float = documented(
+        "relative thrust-coefficient error at which the closed loop with the observer must stay "
+        "stable (checked at 1 - this, 1, 1 + this)",
+        "",
+        "[0, 1)",
         default=0.3,
-        metadata={
-            "doc": "relative thrust-coefficient error at which the closed loop with the observer must stay "
-            "stable (checked at 1 - this, 1, 1 + this)",
-            "unit": "",
-            "check": "[0, 1)",
-        },
     )
 
     def __post_init__(self) -> None:
@@ -192,10 +152,7 @@ class DesignSpec:
         path = Path(path)
         if not path.is_file():
             raise ConfigError([f"--spec {str(path)!r}: no such file"])
-        try:
-            raw = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError([f"{path}: not valid TOML: {exc}"]) from exc
+        raw = parse_toml(path.read_text(), str(path))
         known = {f.name for f in fields(DesignSpec)}
         bad = [f"{k}: unknown key; valid keys: {', '.join(sorted(known))}" for k in raw if k not in known]
         if bad:

@@ -18,7 +18,6 @@ The time series (``timeseries.npz``) has one array per column with its name and 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +25,7 @@ import numpy as np
 
 from aerobat.design.scenario import AXES
 from aerobat.design.simulate import SimResult
+from aerobat.io import write_json
 
 SETTLE_BAND = np.array([0.005, 0.005, 0.005, np.radians(1), np.radians(1), np.radians(1)])
 UNITS = ("m", "m", "m", "rad", "rad", "rad")
@@ -41,11 +41,17 @@ def settling_time(t: np.ndarray, err: np.ndarray, band: float) -> float | None:
     return float(t[outside[-1] + 1])
 
 
+def tracking_error(r: SimResult) -> np.ndarray:
+    """x_1 - r (N, 6) [m, rad], the yaw error wrapped to (-pi, pi]."""
+    e = r.x1 - r.ref
+    e[:, 5] = np.arctan2(np.sin(e[:, 5]), np.cos(e[:, 5]))
+    return e
+
+
 def metrics(r: SimResult, design: dict[str, Any]) -> dict[str, Any]:
     sc = r.scenario
     w = r.t >= sc.settle_time
-    e = r.x1 - r.ref
-    e[:, 5] = np.arctan2(np.sin(e[:, 5]), np.cos(e[:, 5]))
+    e = tracking_error(r)
     axes = {}
     for j, a in enumerate(AXES):
         axes[a] = {
@@ -146,7 +152,7 @@ def contributions(r: SimResult, es: Any) -> tuple[np.ndarray, np.ndarray]:
     return inertial, aero
 
 
-def figures(r: SimResult, m: dict[str, Any], design: dict[str, Any], es: Any, folder: Path) -> list[str]:
+def figures(r: SimResult, m: dict[str, Any], es: Any, folder: Path) -> list[str]:
     """tracking.png, contributions.png, estimation.png; returns the file names."""
     # Figure, not pyplot: no global backend switch (a notebook keeps its inline plots)
     from matplotlib.figure import Figure
@@ -215,6 +221,6 @@ def write_results(r: SimResult, design: dict[str, Any], es: Any, folder: Path) -
     """Everything into ``folder`` (the caller makes it atomic); returns the metrics."""
     m = metrics(r, design)
     write_timeseries(r, folder)
-    m["figures"] = figures(r, m, design, es, folder)
-    (folder / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
+    m["figures"] = figures(r, m, es, folder)
+    write_json(folder / "metrics.json", m)
     return m

@@ -21,12 +21,12 @@ Sensors (:class:`SensorSpec`):
 
 from __future__ import annotations
 
-import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
 
+from aerobat.config import documented, parse_toml
 from aerobat.errors import ConfigError
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -36,104 +36,70 @@ AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 class SensorSpec:
     """The sensor models (module docstring); the TOML table ``[sensors]``."""
 
-    mocap_rate: float = field(
-        default=240.0, metadata={"doc": "motion-capture frame rate", "unit": "Hz", "check": "> 0"}
+    mocap_rate: float = documented("motion-capture frame rate", "Hz", "> 0", default=240.0)
+    mocap_latency: float = documented(
+        "delay from a frame's exposure to its arrival at the controller", "s", ">= 0", default=0.005
     )
-    mocap_latency: float = field(
-        default=0.005,
-        metadata={
-            "doc": "delay from a frame's exposure to its arrival at the controller",
-            "unit": "s",
-            "check": ">= 0",
-        },
-    )
-    mocap_noise_position: float = field(
+    mocap_noise_position: float = documented(
+        "motion-capture position noise, uniform within +- this on each axis, one draw per frame",
+        "m",
+        ">= 0",
         default=3e-4,
-        metadata={
-            "doc": "motion-capture position noise, uniform within +- this on each axis, one draw per frame",
-            "unit": "m",
-            "check": ">= 0",
-        },
     )
-    mocap_timeout: float = field(
+    mocap_timeout: float = documented(
+        "the position channels are marked invalid (the observer coasts) while the latest frame "
+        "received is older than mocap_latency + this",
+        "s",
+        "> 0",
         default=0.015,
-        metadata={
-            "doc": "the position channels are marked invalid (the observer coasts) while the latest frame "
-            "received is older than mocap_latency + this",
-            "unit": "s",
-            "check": "> 0",
-        },
     )
-    mocap_loss_probability: float = field(
+    mocap_loss_probability: float = documented(
+        "probability that a frame is lost, independently per frame (on top of the scheduled dropouts)",
+        "",
+        "[0, 1)",
         default=0.0,
-        metadata={
-            "doc": "probability that a frame is lost, independently per frame (on top of the scheduled dropouts)",
-            "unit": "",
-            "check": "[0, 1)",
-        },
     )
-    imu_rate: float = field(
-        default=500.0,
-        metadata={"doc": "IMU sample rate (attitude and body rates)", "unit": "Hz", "check": "> 0"},
-    )
-    imu_noise_attitude: float = field(
+    imu_rate: float = documented("IMU sample rate (attitude and body rates)", "Hz", "> 0", default=500.0)
+    imu_noise_attitude: float = documented(
+        "attitude noise (the flight controller's own attitude filter), uniform within +- this per angle",
+        "rad",
+        ">= 0",
         default=0.0035,
-        metadata={
-            "doc": "attitude noise (the flight controller's own attitude filter), uniform within +- this per angle",
-            "unit": "rad",
-            "check": ">= 0",
-        },
     )
-    imu_noise_rate: float = field(
+    imu_noise_rate: float = documented(
+        "gyro noise, uniform within +- this per axis (the body rates are logged; the onboard law does not use them)",
+        "rad/s",
+        ">= 0",
         default=0.01,
-        metadata={
-            "doc": "gyro noise, uniform within +- this per axis (the body rates are logged; the onboard law "
-            "does not use them)",
-            "unit": "rad/s",
-            "check": ">= 0",
-        },
     )
-    imu_bias_attitude: tuple[float, float, float] = field(
-        default=(0.0, 0.0, 0.0),
-        metadata={"doc": "constant bias of the measured roll, pitch, yaw", "unit": "rad", "check": ""},
+    imu_bias_attitude: tuple[float, float, float] = documented(
+        "constant bias of the measured roll, pitch, yaw", "rad", "", default=(0.0, 0.0, 0.0)
     )
-    imu_bias_rate: tuple[float, float, float] = field(
-        default=(0.0, 0.0, 0.0),
-        metadata={"doc": "constant bias of the measured body rates", "unit": "rad/s", "check": ""},
+    imu_bias_rate: tuple[float, float, float] = documented(
+        "constant bias of the measured body rates", "rad/s", "", default=(0.0, 0.0, 0.0)
     )
-    noise: bool = field(
+    noise: bool = documented(
+        "false switches every noise and bias off (scheduled dropouts and random frame losses stay)",
+        "",
+        "",
         default=True,
-        metadata={
-            "doc": "false switches every noise and bias off (scheduled dropouts and random frame losses stay)",
-            "unit": "",
-            "check": "",
-        },
     )
-    seed: int = field(
-        default=0,
-        metadata={"doc": "seed of the random draws (noise, frame losses)", "unit": "", "check": ""},
-    )
+    seed: int = documented("seed of the random draws (noise, frame losses)", "", "", default=0)
 
 
 @dataclass(frozen=True)
 class ReferenceStep:
     """A step of the reference on one axis (the TOML array ``reference_steps``)."""
 
-    time: float = field(metadata={"doc": "when the step happens", "unit": "s", "check": "[0, duration)"})
-    axis: str = field(
-        metadata={
-            "doc": "the guard coordinate that steps (the cascaded law of the paper's thruster layout chooses "
-            "roll and pitch itself and ignores their reference)",
-            "unit": "",
-            "check": "one of " + ", ".join(AXES),
-        }
+    time: float = documented("when the step happens", "s", "[0, duration)")
+    axis: str = documented(
+        "the guard coordinate that steps (the cascaded law of the paper's thruster layout chooses "
+        "roll and pitch itself and ignores their reference)",
+        "",
+        "one of " + ", ".join(AXES),
     )
-    value: float = field(
-        metadata={
-            "doc": "size of the step, added to the hover reference (steps on one axis add up)",
-            "unit": "m or rad",
-            "check": "",
-        }
+    value: float = documented(
+        "size of the step, added to the hover reference (steps on one axis add up)", "m or rad", ""
     )
 
 
@@ -141,23 +107,17 @@ class ReferenceStep:
 class Dropout:
     """A scheduled motion-capture outage (the TOML array ``dropouts``)."""
 
-    start: float = field(metadata={"doc": "start of the outage", "unit": "s", "check": ">= 0"})
-    duration: float = field(
-        metadata={"doc": "length of the outage: every frame in it is lost", "unit": "s", "check": "> 0"}
-    )
+    start: float = documented("start of the outage", "s", ">= 0")
+    duration: float = documented("length of the outage: every frame in it is lost", "s", "> 0")
 
 
 @dataclass(frozen=True)
 class Gust:
     """A wind step (the TOML table ``gust``)."""
 
-    time: float = field(metadata={"doc": "when the wind steps", "unit": "s", "check": ""})
-    wind: tuple[float, float, float] = field(
-        metadata={
-            "doc": "uniform wind, world frame, from gust.time on (it replaces the configuration's aero.wind)",
-            "unit": "m/s",
-            "check": "",
-        }
+    time: float = documented("when the wind steps", "s", "")
+    wind: tuple[float, float, float] = documented(
+        "uniform wind, world frame, from gust.time on (it replaces the configuration's aero.wind)", "m/s", ""
     )
 
 
@@ -165,43 +125,29 @@ class Gust:
 class Scenario:
     """A simulation scenario (module docstring); one TOML file."""
 
-    name: str = field(
-        metadata={
-            "doc": "scenario name (names the results); a file that does not set it is named by its stem",
-            "unit": "",
-            "check": "",
-            "default_doc": "the file's stem",
-        }
+    name: str = documented(
+        "scenario name (names the results); a file that does not set it is named by its stem",
+        "",
+        "",
+        default_doc="the file's stem",
     )
-    description: str = field(default="", metadata={"doc": "one-line description", "unit": "", "check": ""})
-    duration: float = field(default=20.0, metadata={"doc": "simulated time", "unit": "s", "check": "(0, 600]"})
-    settle_time: float = field(
-        default=3.0,
-        metadata={
-            "doc": "the metrics (RMS, peak and mean error) are taken after this time",
-            "unit": "s",
-            "check": "[0, duration)",
-        },
+    description: str = documented("one-line description", "", "", default="")
+    duration: float = documented("simulated time", "s", "(0, 600]", default=20.0)
+    settle_time: float = documented(
+        "the metrics (RMS, peak and mean error) are taken after this time", "s", "[0, duration)", default=3.0
     )
-    initial_offset: tuple[float, ...] = field(
+    initial_offset: tuple[float, ...] = documented(
+        "the guard's pose at t = 0 relative to the hover trim: x, y, z, roll, pitch, yaw",
+        "m, rad",
+        "6 entries",
         default=(0.0,) * 6,
-        metadata={
-            "doc": "the guard's pose at t = 0 relative to the hover trim: x, y, z, roll, pitch, yaw",
-            "unit": "m, rad",
-            "check": "6 entries",
-        },
     )
-    reference_steps: tuple[ReferenceStep, ...] = field(
-        default=(), metadata={"doc": "steps of the reference (array of tables)", "unit": "", "check": ""}
+    reference_steps: tuple[ReferenceStep, ...] = documented(
+        "steps of the reference (array of tables)", "", "", default=()
     )
-    dropouts: tuple[Dropout, ...] = field(
-        default=(), metadata={"doc": "scheduled motion-capture outages (array of tables)", "unit": "", "check": ""}
-    )
-    gust: Gust | None = field(default=None, metadata={"doc": "a wind step", "unit": "", "check": ""})
-    sensors: SensorSpec = field(
-        default_factory=SensorSpec,
-        metadata={"doc": "the motion-capture and IMU models", "unit": "", "check": ""},
-    )
+    dropouts: tuple[Dropout, ...] = documented("scheduled motion-capture outages (array of tables)", "", "", default=())
+    gust: Gust | None = documented("a wind step", "", "", default=None)
+    sensors: SensorSpec = documented("the motion-capture and IMU models", "", "", default_factory=SensorSpec)
 
     def check(self) -> None:
         p: list[str] = []
@@ -340,8 +286,4 @@ def load_scenario(name_or_file: str) -> Scenario:
             )
         text = resources.files("aerobat.scenarios").joinpath(f"{name_or_file}.toml").read_text()
         name = name_or_file
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"scenario {name!r}: not valid TOML: {exc}"]) from exc
-    return scenario_from_dict(raw, name)
+    return scenario_from_dict(parse_toml(text, f"scenario {name!r}"), name)

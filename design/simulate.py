@@ -35,15 +35,14 @@ import casadi as ca
 import numpy as np
 
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model, true_disturbance_along
-from aerobat.design.onboard import NX, OnboardLaw, OnboardParameters, build_onboard_law
+from aerobat.design.onboard import NX, OnboardLaw, onboard_law
 from aerobat.design.scenario import AXES, Scenario
 from aerobat.errors import AerobatError
 from aerobat.jit import FastCall, compile_functions
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
-from aerobat.symbolic.perturbed import free_dynamics_perturbed
+from aerobat.symbolic.perturbed import free_dynamics_perturbed, nominal_for
 from aerobat.symbolic.plant import plant_with_wind
-from aerobat.symbolic.thrusters import wrench_matrix
 
 NG = 6
 G_IDX = [co.FREE.index(i) for i in co.GUARD]  # guard pose within the plant state
@@ -130,10 +129,7 @@ class Simulator:
             raise SimulationError(f"substeps = {substeps!r}: must be an integer >= 1")
         cfg = model.config
         es = extended_state_model(model)
-        W = wrench_matrix(cfg)
-        lo = np.array([t.f_min for t in cfg.thrusters])
-        hi = np.array([t.f_max for t in cfg.thrusters])
-        law = build_onboard_law(es, OnboardParameters.from_design(design, W, lo, hi, cfg.guard))
+        law = onboard_law(model, design, es)
         Ts = float(design["sample_time"])
         tree = model.tree
         fdp = free_dynamics_perturbed(model.functions, cfg, tree) if physical else None
@@ -242,16 +238,11 @@ class Sensors:
         self.imu_on_tick = np.abs(self.imu_tick - np.arange(n)) < 1e-9
         self._frame_cache: tuple[int, np.ndarray] = (-2, np.zeros(3))
 
-    def measure(self, k: int, X1: np.ndarray, X2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(y, valid, gyro) at tick k from the true x1, x2 logged at ticks 0..k."""
-        y, valid, gyro = np.empty(NG), np.empty(NG), np.empty(3)
-        self.measure_into(k, X1, X2, y, valid, gyro)
-        return y, valid, gyro
-
-    def measure_into(
+    def measure(
         self, k: int, X1: np.ndarray, X2: np.ndarray, y: np.ndarray, valid: np.ndarray, gyro: np.ndarray
     ) -> None:
-        """:meth:`measure`, written into ``y``, ``valid``, ``gyro`` (rows of the run's logs)."""
+        """y, valid, gyro at tick k from the true x1, x2 logged at ticks 0..k, written into the
+        given rows of the run's logs."""
         jg = int(self.frame[k])
         if jg < 0:
             y[:3], valid[:3] = X1[0, :3], 0.0
@@ -357,8 +348,7 @@ class Perturbation:
         base = np.concatenate([[self.aero_scale, self.gait_rate], ts])
         if physical:
             return np.concatenate([base, ph])
-        nominal = np.concatenate([np.ones(4 + n_bands), np.zeros(3 * n_bands)])
-        if not np.array_equal(ph, nominal):
+        if not np.array_equal(ph, nominal_for(n_bands)):
             raise SimulationError(
                 "this perturbation changes masses, inertias or bands: build the simulator with "
                 "Simulator.build(..., physical=True)"
@@ -414,7 +404,7 @@ def run(
         X1[k], X2[k] = x[G_IDX], x[g2]
         c0 = time.perf_counter()
         y, valid = Y[k], V[k]
-        sensors.measure_into(k, X1, X2, y, valid, GY[k])
+        sensors.measure(k, X1, X2, y, valid, GY[k])
         c1 = time.perf_counter()
         if xhat is None:
             xhat = sim.law.initial_estimate(y, trim.x3)

@@ -44,7 +44,6 @@ import os
 import sys
 import tempfile
 import time
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
@@ -53,9 +52,11 @@ from typing import Any
 
 import numpy as np
 
+from aerobat.config import parse_toml
 from aerobat.design.scenario import AXES, Scenario, load_scenario
 from aerobat.errors import AerobatError, ArtefactError, ConfigError
-from aerobat.symbolic.model import MODEL_JSON
+from aerobat.io import json_digest, write_json, write_text
+from aerobat.symbolic.model import MODEL_JSON, model_folder
 
 REQUIREMENT = {"rms_position_m": 5e-3, "rms_attitude_rad": math.radians(1.0)}  # issue 5's hover target
 
@@ -164,7 +165,7 @@ class SweepSpec:
     def digest(self) -> str:
         d = self.to_dict()
         d.pop("samples")  # more samples extend the same sweep
-        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+        return json_digest(d)
 
 
 def shipped_spec_path() -> Path:
@@ -246,45 +247,42 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
     p = Path(path) if path is not None else shipped_spec_path()
     if not p.is_file():
         raise ConfigError([f"--spec {p}: no such file"])
-    try:
-        raw = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError([f"{p}: not valid TOML: {e}"]) from None
-    return spec_from_dict(raw, str(p))
+    return spec_from_dict(parse_toml(p.read_text(), str(p)), str(p))
+
+
+def columns_of(name: str, n_thrusters: int, n_bands: int) -> list[str]:
+    """The ``runs.csv`` columns of parameter ``name``: one per thruster, axis, band or band
+    axis where it is drawn per item (``thrust_scale`` also records the degraded thruster)."""
+    if name == "thrust_scale":
+        return [f"thrust_scale_{i + 1}" for i in range(n_thrusters)] + ["degraded_thruster"]
+    if name in PER_AXIS:
+        return [f"initial_offset_{a}" for a in (AXES[:3] if name == "initial_offset_position" else AXES[3:])]
+    if name == "band_stiffness_scale":
+        return [f"band{j + 1}_stiffness_scale" for j in range(n_bands)]
+    if name == "band_anchor_offset":
+        return [f"band{j + 1}_anchor_{c}" for j in range(n_bands) for c in "xyz"]
+    return [name]
 
 
 def draw(spec: SweepSpec, index: int, n_thrusters: int, n_bands: int = 4) -> dict[str, float]:
-    """The parameters of draw ``index`` (flat: per-axis and per-thruster entries suffixed)."""
+    """The parameters of draw ``index`` (flat, named by :func:`columns_of`)."""
     rng = np.random.default_rng([spec.seed, index])
     out: dict[str, float] = {}
     for name in PARAMETERS:  # a fixed order: the stream does not depend on the spec's key order
         d = spec.parameters.get(name)
+        cols = columns_of(name, n_thrusters, n_bands)
         if name == "thrust_scale":
             v = d.draw(rng, n_thrusters) if d else np.ones(n_thrusters)
             dead = rng.uniform() < spec.degradation.probability
             which, s = int(rng.integers(n_thrusters)), rng.uniform(*spec.degradation.scale)
             if dead:
                 v[which] *= s
-            for i in range(n_thrusters):
-                out[f"thrust_scale_{i + 1}"] = float(v[i])
-            out["degraded_thruster"] = float(which + 1) if dead else 0.0
+            out.update(zip(cols, [*map(float, v), float(which + 1) if dead else 0.0], strict=True))
         elif name in PER_AXIS:
-            v = d.draw(rng, PER_AXIS[name]) if d else np.zeros(PER_AXIS[name])
-            names = AXES[:3] if name == "initial_offset_position" else AXES[3:]
-            for a, x in zip(names, v, strict=True):
-                out[f"initial_offset_{a}"] = float(x)
-        elif name == "band_stiffness_scale":
-            if d is not None:
-                for j, x in enumerate(d.draw(rng, n_bands)):
-                    out[f"band{j + 1}_stiffness_scale"] = float(x)
-        elif name == "band_anchor_offset":
-            if d is not None:
-                v = d.draw(rng, 3 * n_bands)
-                for j in range(n_bands):
-                    for c, x in zip("xyz", v[3 * j : 3 * j + 3], strict=True):
-                        out[f"band{j + 1}_anchor_{c}"] = float(x)
+            v = d.draw(rng, len(cols)) if d else np.zeros(len(cols))
+            out.update(zip(cols, map(float, v), strict=True))
         elif d is not None:
-            out[name] = float(d.draw(rng, 1)[0])
+            out.update(zip(cols, map(float, d.draw(rng, len(cols))), strict=True))
     return out
 
 
@@ -330,9 +328,7 @@ def scenario_for(spec: SweepSpec, base: Scenario, params: dict[str, float], inde
 
 def bundle(model_dir: Path, design: dict[str, Any]) -> dict[str, Any]:
     """What the workers receive: the model folder's files as bytes, and the design."""
-    d = Path(model_dir)
-    if not (d / MODEL_JSON).is_file() and (d / "model" / MODEL_JSON).is_file():
-        d = d / "model"
+    d = model_folder(model_dir)
     if not (d / MODEL_JSON).is_file():
         raise ArtefactError(f"--model {model_dir}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first")
     files = {p.name: p.read_bytes() for p in sorted(d.iterdir()) if p.is_file()}
@@ -340,7 +336,7 @@ def bundle(model_dir: Path, design: dict[str, Any]) -> dict[str, Any]:
     for k, v in files.items():
         h.update(k.encode())
         h.update(v)
-    return {"files": files, "model_hash": h.hexdigest()[:16], "design": design}
+    return {"files": files, "model_hash": h.hexdigest()[:16], "design": design, "design_hash": json_digest(design)}
 
 
 _SIMULATORS: dict[str, Any] = {}  # per worker process: model hash + design hash + physical -> Simulator
@@ -351,7 +347,7 @@ def _simulator(b: dict[str, Any], physical: bool) -> Any:
     from aerobat.design.simulate import Simulator
     from aerobat.symbolic.model import load_model
 
-    key = b["model_hash"] + _design_hash(b["design"]) + str(physical)
+    key = b["model_hash"] + b["design_hash"] + str(physical)
     if key not in _SIMULATORS:
         with tempfile.TemporaryDirectory(prefix="aerobat-model-") as tmp:
             for name, data in b["files"].items():
@@ -364,26 +360,19 @@ def _simulator(b: dict[str, Any], physical: bool) -> Any:
 def _c_controller(b: dict[str, Any], sim: Any) -> Any:
     """The generated C of the simulator's onboard law, compiled for this host (once per
     worker), reset to a fresh state for each draw."""
-    from aerobat.codegen.esp_idf import build_component, write_component
     from aerobat.codegen.sil import CController
 
-    key = b["model_hash"] + _design_hash(b["design"])
+    key = b["model_hash"] + b["design_hash"]
     if key not in _C_CONTROLLERS:
-        with tempfile.TemporaryDirectory(prefix="aerobat-component-") as tmp:
-            write_component(build_component(sim.model, b["design"], "host", law=sim.law), Path(tmp))
-            _C_CONTROLLERS[key] = CController(Path(tmp))
+        _C_CONTROLLERS[key] = CController.from_law(sim.model, b["design"], sim.law)
     ctrl = _C_CONTROLLERS[key]
     ctrl.reset()
     return ctrl
 
 
-def _design_hash(design: dict[str, Any]) -> str:
-    return hashlib.sha256(json.dumps(design, sort_keys=True).encode()).hexdigest()[:16]
-
-
 def run_draw(b: dict[str, Any], spec: SweepSpec, index: int) -> dict[str, Any]:
     """One draw, on a worker: its row of ``runs.csv``. Never raises for a failed draw."""
-    from aerobat.design.results import metrics
+    from aerobat.design.results import metrics, tracking_error
     from aerobat.design.simulate import SimulationError
 
     t0 = time.perf_counter()
@@ -398,16 +387,14 @@ def run_draw(b: dict[str, Any], spec: SweepSpec, index: int) -> dict[str, Any]:
         ctrl = _c_controller(b, sim) if spec.controller == "c" else None
         r = sim.run(sc, ctrl, perturbation=pert)
         m = metrics(r, sim.design)
-        e = np.linalg.norm(r.x1[r.t >= sc.settle_time, :3] - r.ref[r.t >= sc.settle_time, :3], axis=1)
-        ea = r.x1[r.t >= sc.settle_time, 3:] - r.ref[r.t >= sc.settle_time, 3:]
-        ea[:, 2] = np.arctan2(np.sin(ea[:, 2]), np.cos(ea[:, 2]))
+        err = tracking_error(r)[r.t >= sc.settle_time]
         row.update(
             status="ok",
             error="",
             rms_position_m=m["rms_position_m"],
             rms_attitude_rad=m["rms_attitude_rad"],
-            peak_position_m=float(e.max()),
-            peak_attitude_rad=float(np.linalg.norm(ea, axis=1).max()),
+            peak_position_m=float(np.linalg.norm(err[:, :3], axis=1).max()),
+            peak_attitude_rad=float(np.linalg.norm(err[:, 3:], axis=1).max()),
             fraction_at_upper_limit=m["thrust"]["fraction_any_at_upper_limit"],
             real_time_factor=m["real_time_factor"],
         )
@@ -423,19 +410,8 @@ def run_draw(b: dict[str, Any], spec: SweepSpec, index: int) -> dict[str, Any]:
 
 
 def _columns(n_thrusters: int, n_bands: int) -> list[str]:
-    cols = ["index", "status", "error"]
-    for name in PARAMETERS:
-        if name == "thrust_scale":
-            cols += [f"thrust_scale_{i + 1}" for i in range(n_thrusters)] + ["degraded_thruster"]
-        elif name in PER_AXIS:
-            cols += [f"initial_offset_{a}" for a in (AXES[:3] if name == "initial_offset_position" else AXES[3:])]
-        elif name == "band_stiffness_scale":
-            cols += [f"band{j + 1}_stiffness_scale" for j in range(n_bands)]
-        elif name == "band_anchor_offset":
-            cols += [f"band{j + 1}_anchor_{c}" for j in range(n_bands) for c in "xyz"]
-        else:
-            cols.append(name)
-    return [*cols, *METRICS, "wall_seconds"]
+    params = [c for name in PARAMETERS for c in columns_of(name, n_thrusters, n_bands)]
+    return ["index", "status", "error", *params, *METRICS, "wall_seconds"]
 
 
 def read_runs(path: Path) -> list[dict[str, Any]]:
@@ -500,7 +476,7 @@ def run_sweep(
         "spec": spec.to_dict(),
         "spec_hash": spec.digest(),
         "model_hash": b["model_hash"],
-        "design_hash": _design_hash(design),
+        "design_hash": b["design_hash"],
     }
     meta_path = out / "sweep.json"
     if meta_path.is_file():
@@ -512,7 +488,8 @@ def run_sweep(
                     "use another --out, or delete the folder to start over"
                 )
     runs = out / "runs.csv"
-    done = {int(r["index"]) for r in read_runs(runs)}
+    finished = read_runs(runs)
+    done = {int(r["index"]) for r in finished}
     nu = len(design["trim"]["u"])
     nb = len(json.loads(b["files"][MODEL_JSON])["parameters"]["bands"])
     cols = _columns(nu, nb)
@@ -541,12 +518,13 @@ def run_sweep(
                 )
             # the cluster is up: from here on the folder is written (nothing before, on a failure)
             out.mkdir(parents=True, exist_ok=True)
-            _atomic_write(meta_path, json.dumps(meta, indent=2))
-            _rewrite_complete(runs, cols)
+            write_json(meta_path, meta)
+            _rewrite_complete(runs, cols, finished)
             if progress:
                 print(f"Dask: {n_workers} workers, dashboard {client.dashboard_link}", file=sys.stderr)
             fb = client.scatter(b, broadcast=True)
-            futures = [client.submit(run_draw, fb, spec, i, pure=False, key=f"draw-{spec.digest()}-{i}") for i in todo]
+            key = f"draw-{meta['spec_hash']}"
+            futures = [client.submit(run_draw, fb, spec, i, pure=False, key=f"{key}-{i}") for i in todo]
             bar = _Bar(len(todo)) if progress else None
             with runs.open("a", newline="") as f:
                 w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
@@ -581,26 +559,19 @@ def run_sweep(
     summary = summarize(rows, spec)
     summary["throughput_draws_per_minute"] = 60 * len(todo) / wall if todo and wall > 0 else None
     summary["workers"] = n_workers
-    _atomic_write(out / "summary.json", json.dumps(summary, indent=2))
+    write_json(out / "summary.json", summary)
     figures(rows, out)
     return SweepResult(rows, len(todo), summary, wall, n_workers)
 
 
-def _rewrite_complete(runs: Path, cols: list[str]) -> None:
-    """Keep only the complete rows (and the header) before appending to the file."""
-    rows = read_runs(runs)
+def _rewrite_complete(runs: Path, cols: list[str], rows: list[dict[str, Any]]) -> None:
+    """Keep only the complete rows (``read_runs``) and the header before appending to the file."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore")
     w.writeheader()
     for r in rows:
         w.writerow(r)
-    _atomic_write(runs, buf.getvalue())
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    write_text(runs, buf.getvalue())
 
 
 def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:

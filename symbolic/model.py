@@ -273,12 +273,19 @@ def save_model(model: Model, out_dir: str | Path) -> Path:
     return target
 
 
+def model_folder(folder: str | Path) -> Path:
+    """The model folder: ``folder`` itself, or its ``model/`` (a build folder). It need not
+    hold a model: :func:`load_model` says so when it reads it."""
+    folder = Path(folder)
+    if not (folder / MODEL_JSON).is_file() and (folder / "model" / MODEL_JSON).is_file():
+        return folder / "model"
+    return folder
+
+
 def load_model(folder: str | Path) -> Model:
     """Load a model folder written by :func:`save_model` (``folder`` may be the build
     folder containing ``model/`` or the ``model/`` folder itself)."""
-    folder = Path(folder)
-    if not (folder / MODEL_JSON).is_file() and (folder / "model" / MODEL_JSON).is_file():
-        folder = folder / "model"
+    folder = model_folder(folder)
     meta_path = folder / MODEL_JSON
     meta = read_json_artefact(
         meta_path,

@@ -49,8 +49,12 @@ def parameter_names(cfg: Config) -> list[str]:
 
 def nominal(cfg: Config) -> np.ndarray:
     """``pp`` of the unperturbed model: scales 1, offsets 0."""
-    nb = len(cfg.bands)
-    return np.concatenate([np.ones(2 * len(SCALED_BODIES) + nb), np.zeros(3 * nb)])
+    return nominal_for(len(cfg.bands))
+
+
+def nominal_for(n_bands: int) -> np.ndarray:
+    """:func:`nominal` for a model with ``n_bands`` bands."""
+    return np.concatenate([np.ones(2 * len(SCALED_BODIES) + n_bands), np.zeros(3 * n_bands)])
 
 
 def corrections(cfg: Config, tree: KinematicTree, q: Any, dq: Any, pp: Any) -> tuple[Any, Any, Any]:
