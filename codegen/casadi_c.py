@@ -268,11 +268,34 @@ def generate(functions: list[ca.Function], name: str, banner: str, float_pass: b
     return GeneratedC(banner + src, banner + hdr, work, ops)
 
 
-def operation_counts(src: str, name: str) -> dict[str, int]:
-    """Divisions and square roots in the body of generated function ``name`` (CasADi
-    writes ``/* name:(...)->(...) */`` above each evaluation function)."""
+def _body(src: str, name: str) -> str:
+    """The evaluation function of generated function ``name``, from the comment CasADi
+    writes above it (``/* name:(...)->(...) */``) to its closing brace."""
     m = re.search(r"/\* " + re.escape(name) + r":\(.*?\*/\nstatic int casadi_f\d+\(.*?\n\}\n", src, re.S)
     if not m:
         raise ValueError(f"generated function {name!r} not found in the source")
-    body = m.group(0)
+    return m.group(0)
+
+
+def in_place_safe(src: str, name: str, arg: int, res: int) -> bool:
+    """Whether generated function ``name`` may write its result ``res`` over its argument
+    ``arg`` (the same array passed as both): in the order of the code, no entry of the
+    argument is read after the same entry of the result was written. CasADi's code reads
+    the arguments into locals as it goes, so the order of the text is the order of the
+    accesses."""
+    access = re.compile(rf"\barg\[{arg}\]\[(\d+)\]|\bres\[{res}\]\[(\d+)\]\s*=(?!=)")
+    written: set[int] = set()
+    for m in access.finditer(_body(src, name).split("*/", 1)[1]):
+        if m.group(1) is not None:
+            if int(m.group(1)) in written:
+                return False
+        else:
+            written.add(int(m.group(2)))
+    return True
+
+
+def operation_counts(src: str, name: str) -> dict[str, int]:
+    """Divisions and square roots in the body of generated function ``name`` (CasADi
+    writes ``/* name:(...)->(...) */`` above each evaluation function)."""
+    body = _body(src, name)
     return {"divisions": count_divisions(body.split("*/", 1)[1]), "square_roots": body.count("sqrtf(")}

@@ -31,7 +31,7 @@ import numpy as np
 
 from aerobat import __version__
 from aerobat.codegen import report
-from aerobat.codegen.casadi_c import GeneratedC, float_literal, generate, renamed
+from aerobat.codegen.casadi_c import GeneratedC, float_literal, generate, in_place_safe, renamed
 from aerobat.design.artefacts import Design
 from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
 from aerobat.design.law.state import block
@@ -272,6 +272,9 @@ def build_component(
         "F_MIN": _floats(p.f_min),
         "F_MAX": _floats(p.f_max),
     }
+    if not in_place_safe(gen.source, "aerobat_gen_observe", 0, 0):
+        # aerobat_step passes the state's xhat as both the argument and the result
+        raise ValueError("aerobat_gen_observe reads xhat after writing xhat_next: extend the template (a copy)")
     if any(w["sz_iw"] for w in work.values()):
         raise ValueError("the generated functions need an integer work vector: extend the template")
     vec = test_vectors(law, design)

@@ -16,7 +16,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tests_helpers import double_symbols
 
-from aerobat.codegen.casadi_c import constant_divisors, count_divisions, direct_io, float_literal, floatify
+from aerobat.codegen.casadi_c import (
+    constant_divisors,
+    count_divisions,
+    direct_io,
+    float_literal,
+    floatify,
+    in_place_safe,
+)
 from aerobat.codegen.esp_idf import onboard_law
 from aerobat.codegen.sil import STRICT, CController
 from aerobat.design.law import NX
@@ -47,6 +54,22 @@ def test_a_division_by_a_variable_holding_a_literal_becomes_a_multiplication() -
 def test_null_checks_on_arguments_and_results_are_dropped() -> None:
     src = "  a01=arg[3]? arg[3][12] : 0;\n  if (res[1]!=0) res[1][0]=a01;"
     assert direct_io(src) == "  a01=arg[3][12];\n  res[1][0]=a01;"
+
+
+def test_in_place_check_finds_a_read_after_the_same_entry_was_written(paper_component) -> None:
+    """aerobat_step passes the state's xhat as the observer's argument and result: safe
+    when no entry is read after that entry of the result was written. A read of entry 2
+    after res[0][2] was written is found; reads of other entries, or of the same one
+    before, are not; the generated observer passes."""
+    head = "/* f:(x[3])->(y[3]) */\nstatic int casadi_f0(const casadi_real** arg) {\n"
+    ok = head + "  a0=arg[0][2];\n  res[0][2]=a0;\n  a1=arg[0][1];\n  res[0][0]=a1;\n}\n"
+    bad = head + "  a0=arg[0][1];\n  res[0][2]=a0;\n  a1=arg[0][2];\n  res[0][0]=a1;\n}\n"
+    assert in_place_safe(ok, "f", 0, 0)
+    assert not in_place_safe(bad, "f", 0, 0)
+    assert in_place_safe(bad, "f", 1, 0)  # another argument: no conflict
+    comp, _ = paper_component
+    assert in_place_safe(comp.files["src/aerobat_gen.c"], "aerobat_gen_observe", 0, 0)
+    assert "res[0] = s->xhat;" in comp.files["src/aerobat_guard.c"]
 
 
 def test_the_allocation_bound_and_table_are_what_the_firmware_runs(paper_component, paper_model, paper_design) -> None:

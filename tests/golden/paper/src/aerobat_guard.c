@@ -160,7 +160,6 @@ uint32_t aerobat_step(aerobat_state_t *s, const float y[AEROBAT_NY], uint32_t va
     float *res[OBSERVE_SZ_RES];
     float w[OBSERVE_SZ_W > 0 ? OBSERVE_SZ_W : 1];
     float valid[AEROBAT_NY];
-    float next[AEROBAT_NX];
     float status = 0.0F;
     int k;
     for (k = 0; k < AEROBAT_NY; ++k) valid[k] = (valid_mask >> k) & 1u ? 1.0F : 0.0F;
@@ -169,10 +168,11 @@ uint32_t aerobat_step(aerobat_state_t *s, const float y[AEROBAT_NY], uint32_t va
     arg[2] = y;
     arg[3] = valid;
     arg[4] = &dt;
-    res[0] = next;
+    /* the next estimate over the current one, no copy: the generated function reads every
+     * entry of xhat before it writes that entry of xhat_next (checked at generation) */
+    res[0] = s->xhat;
     res[1] = &status;
     aerobat_gen_observe(arg, res, 0, w, 0);
-    for (k = 0; k < AEROBAT_NX; ++k) s->xhat[k] = next[k];
     s->status = (uint32_t)status;
     return s->status;
 }
