@@ -69,7 +69,12 @@ Bad input (documented for the firmware, tested):
   dt > dt_max predicts dt_max (status bit 2). The gains L are those of T_s;
 - the estimate is kept within ``estimate_limits`` (positions and angles within the
   measurement range, rates within ``rate_limit``, disturbances within twice the wrench
-  the thrusters can make); status bit 4 when clamping was needed. An estimate passed in
+  the thrusters can make); status bit 4 when clamping was needed. x_1, x_2 and x_3 are
+  clamped; xbar_3 needs no clamp, its update being a convex combination of x_3 and
+  itself (also in single precision: :data:`~aerobat.design.law.observe.FILTER_BOUND`), so
+  it stays within its limits whenever the estimate passed in was within them (the
+  firmware's own always is); a finite xbar_3 passed in beyond them decays at the filter's
+  rate instead of being clamped. An estimate passed in
   with a NaN or infinite entry (the law's own never has one: measurements, dt and the
   estimate are bounded before they are used) restarts from zero, every entry but the
   integral z, status bit 4: the clamp's total move is NaN or infinite then (or beyond

@@ -19,6 +19,13 @@ from aerobat.design.law.state import NG, NX, unpack
 from aerobat.design.simplify import g2_times
 from aerobat.symbolic import coordinates as co
 
+#: the largest filter coefficient a = dt w_f / (1 + dt w_f) for which xbar_3 needs no clamp:
+#: xbar_3 + a (x_3 - xbar_3) in single precision (three roundings, each by at most a factor
+#: 1 + 2^-24) stays within [-l, l] when x_3 and xbar_3 are, for a (1 + 2^-24)^2 <= 1 (the
+#: rounded difference and product are at most x_3 - xbar_3 and then x_3, the last rounding
+#: is monotone and l a float); dt <= dt_max keeps a far below (0.09 on the preset)
+FILTER_BOUND = 1.0 - 2.0**-22
+
 #: the clamp's total move [SI units, summed over the entries] from which the estimate
 #: restarts from zero: a NaN or infinite entry moves it that far (NaN compares false),
 #: finite entries only when they are beyond their limits by 1e30 in total
@@ -73,20 +80,29 @@ def build_observe(es: ExtendedStateModel, P: OnboardParameters) -> ca.Function:
         x3n[k] = use * (x3[k] + Lm[k, 2] * corr) + (1 - use) * xbar[k]
         n_used += use
         n_kept += keep
+    if P.dt_max * P.tilt_filter_bandwidth / (1 + P.dt_max * P.tilt_filter_bandwidth) > FILTER_BOUND:
+        raise ValueError(
+            f"dt_max x tilt_filter_bandwidth = {P.dt_max * P.tilt_filter_bandwidth:g}: the filter coefficient "
+            f"must stay <= {FILTER_BOUND} (observe.FILTER_BOUND) for the unclamped xbar_3 to stay within its limits"
+        )
     af = h * P.tilt_filter_bandwidth / (1 + h * P.tilt_filter_bandwidth)
     xbarn = xbar + af * (x3 - xbar)
-    nxt = ca.vertcat(x1n, x2n, x3n, xbarn)
+    nxt = ca.vertcat(x1n, x2n, x3n)
     x3lim = P.x3_limits()
-    lim = ca.DM(np.concatenate([np.asarray(rng).ravel(), P.rate_limit, x3lim, x3lim]))
+    lim = ca.DM(np.concatenate([np.asarray(rng).ravel(), P.rate_limit, x3lim]))
     clamped = ca.fmin(ca.fmax(nxt, -lim), lim)  # C99 fmax: a NaN entry gives -lim (finite)
     # how far the clamp moved the estimate: 0 when nothing was clamped, NaN or +Inf when an
     # entry was not finite (then the estimate restarts from zero: possible only from an
     # estimate passed in that was not finite, never from the firmware's own state)
     moved = ca.sum1(ca.fabs(clamped - nxt))
     kept = moved < RESTART_MOVE  # 0: restart
+    # xbar_3 is not clamped (FILTER_BOUND): within the limits when x_3 and xbar_3 were. A
+    # NaN or infinite xbar_3 reaches x3n (0 NaN = NaN on a used channel, 1 NaN on the
+    # others), so it restarts the estimate too; xbarn itself is then not finite, hence the
+    # select (a product with the flag would keep the NaN)
     # the integral passes through: it is the thrust law's (integrate clamps it, and the
     # firmware's aerobat_thrust runs it before aerobat_step)
-    xn = ca.vertcat(clamped * kept, xint)
+    xn = ca.vertcat(clamped * kept, ca.if_else(kept, xbarn, 0.0), xint)
     status_o = (
         STATUS_MEASUREMENT_REJECTED * (n_used < NG - 0.5)
         + STATUS_DT_OUT_OF_RANGE * (1 - dt_ok)

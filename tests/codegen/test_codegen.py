@@ -293,3 +293,41 @@ def test_the_generated_c_keeps_only_what_the_component_calls(paper_component) ->
     assert sorted(declared) == sorted(exported)
     for gone in ("_checkout(", "_sparsity_in(", "_name_in(", "_work_bytes(", "casadi_int_size(", "casadi_s0["):
         assert gone not in src and gone not in hdr, gone
+
+
+def test_the_firmware_estimate_stays_within_its_limits(c_controller, paper_model, paper_design) -> None:
+    """The C state from aerobat_init, then 20,000 periods of random input (references
+    and measurements up to 30 m or rad, NaN and out-of-range measurements, random validity,
+    dt from -1 to 0.1 s beyond dt_max; every other block of 1,000 periods measurements that
+    push x_3 and xbar_3 to their limits): every entry of x_1, x_2, x_3 and of the unclamped
+    xbar_3 (design/law/observe.py, FILTER_BOUND) stays within estimate limits of the law
+    (as float32), the integral within integral_limit."""
+    law = onboard_law(paper_model, paper_design)
+    P = law.params
+    rng_pose = [P.position_range if co.guard_is_position(k) else np.pi for k in range(6)]
+    lim = np.concatenate([rng_pose, P.rate_limit, P.x3_limits(), P.x3_limits(), P.integral_limits()])
+    lim = lim.astype(np.float32)
+    c = c_controller
+    c.reset()
+    pose = np.asarray(paper_design.trim.q_f, float)[co.GUARD_IN_FREE].astype(np.float32)
+    c.lib.aerobat_init(c._state_p, pose.ctypes.data_as(ctypes.POINTER(ctypes.c_float)))
+    ilim = np.asarray(P.innovation_limit, float)
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for k in range(20000):
+        if k % 1000 == 0:  # blocks of random input and of measurements that push x_3 one way
+            push = rng.choice([-1.0, 0.0, 1.0], 6) * (k // 1000 % 2)
+        scale = rng.choice([0.01, 0.3, 3.0, 30.0])
+        ref = np.concatenate([pose + rng.normal(0, scale, 6), rng.normal(0, scale, 12)])
+        c.thrust(ref)
+        if push.any():  # innovations just within their limit: corrections, x_3 winds up
+            y, mask, dt = c.xhat[:6] + 0.9 * ilim * push, 63, float(rng.choice([P.Ts, P.dt_max]))
+        else:
+            y = pose + rng.normal(0, scale, 6)
+            y[rng.random(6) < 0.05] = np.nan
+            mask, dt = int(rng.integers(64)), float(rng.choice([P.Ts, P.Ts, rng.uniform(-1.0, 0.1)]))
+        c.step(y, mask, dt)
+        x = np.abs(c.xhat.astype(np.float32))
+        assert np.all(x <= lim), (k, np.flatnonzero(x > lim))
+        worst = max(worst, float(np.max(x[18:24] / lim[18:24])))
+    assert worst > 0.99  # the pushes drove xbar_3 to its limits

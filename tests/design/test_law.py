@@ -21,7 +21,9 @@ from aerobat.design.law import (
     build_onboard_law,
 )
 from aerobat.design.law.allocation import RIDGE, flat
+from aerobat.design.law.observe import FILTER_BOUND
 from aerobat.design.law.ops import SIN_COS_ERROR, sin_cos, wrap
+from aerobat.design.law.state import block
 from aerobat.symbolic.thrusters import wrench_matrix
 
 
@@ -178,6 +180,48 @@ def test_an_estimate_out_of_limits_is_clamped_and_a_non_finite_one_restarts(law,
         assert int(st) & STATUS_ESTIMATE_CLAMPED
         np.testing.assert_array_equal(np.array(xn).ravel()[:24], np.zeros(24))
         np.testing.assert_array_equal(np.array(xn).ravel()[24:], xh[24:])  # z: integrate's, passed through
+
+
+def test_the_unclamped_low_passed_disturbance_stays_within_its_limits(law) -> None:
+    """observe clamps x_1, x_2 and x_3 but not xbar_3 (observe.FILTER_BOUND): its update
+    xbar + a (x_3 - xbar), a = dt w_f / (1 + dt w_f), is a convex combination in exact
+    arithmetic, and in single precision too for a <= FILTER_BOUND. Checked in float32
+    with the generated C's order of operations (a13 = x3 - xbar, a13 = a * a13, xbar + a13)
+    on 10^6 pairs within the limits, the largest dt (dt_max, the largest a) and random dt,
+    a third of the pairs at or one float inside the limits; and on the law itself: an
+    estimate at its limits (every x_3 and xbar_3 entry at +-l, the other entries at the
+    trim, the measurement equal to the pose) gives xbar_3 within them, no status bit 4."""
+    law, design = law
+    P = law.params
+    w = np.float32(P.tilt_filter_bandwidth)
+    a_max = np.float32(P.dt_max) * w / (np.float32(1) + np.float32(P.dt_max) * w)
+    assert a_max <= FILTER_BOUND  # about 0.091 on the preset
+    lim = P.x3_limits().astype(np.float32)
+    rng = np.random.default_rng(11)
+    n = 10**6
+    k = rng.integers(len(lim), size=n)
+    l = lim[k]
+    edges = np.stack([l, -l, np.nextafter(l, np.float32(0)), -np.nextafter(l, np.float32(0))])
+    x3 = (rng.uniform(-1, 1, n) * l).astype(np.float32)
+    xbar = (rng.uniform(-1, 1, n) * l).astype(np.float32)
+    for v in (x3, xbar):
+        pick = rng.integers(3, size=n) == 0
+        v[pick] = edges[rng.integers(4, size=n), np.arange(n)][pick]
+    h = np.where(rng.integers(2, size=n) == 0, np.float32(P.dt_max), rng.uniform(0, P.dt_max, n)).astype(np.float32)
+    a = (h * w) / (np.float32(1) + h * w)
+    assert a.dtype == np.float32 and np.all(a <= a_max)
+    nxt = xbar + a * (x3 - xbar)
+    assert nxt.dtype == np.float32
+    assert np.all(np.abs(nxt) <= l)
+    t = design.trim
+    for sign in (1, -1):
+        xh = law.initial_estimate(t.q_f[:6], t.x3)
+        xh[block("x3")] = sign * P.x3_limits()
+        xh[block("xbar3")] = -sign * P.x3_limits()
+        xn, st = law.observe(xh, t.u, xh[:6], np.ones(6), P.dt_max)
+        xb = np.array(xn).ravel()[block("xbar3")]
+        assert np.all(np.abs(xb) <= P.x3_limits()) and np.all(xb * sign > -P.x3_limits())
+        assert not int(st) & STATUS_ESTIMATE_CLAMPED  # no innovation: x_3 stays at its limits, not beyond
 
 
 def test_thrusts_always_finite_and_within_limits(law, paper_config) -> None:
