@@ -135,20 +135,21 @@ class BoundedAllocation:
     def initial(self, w: Any) -> tuple[Any, Any, Any, Any, Any]:
         nr = self.A.shape[0]
         ws = w * ca.DM(self.scale)
-        ok: Any = ca.SX(1)
-        for k in range(nr):
-            ok = ca.logic_and(ok, ca.logic_and(ws[k] == ws[k], ca.fabs(ws[k]) < 1e30))
+        # flags combined by products and sums (exact for 0/1: see step); |x| < 1e30 is
+        # false for NaN too
+        ok: Any = ca.fabs(ws[0]) < 1e30
+        for k in range(1, nr):
+            ok = ok * (ca.fabs(ws[k]) < 1e30)
         ws = ca.if_else(ok, ws, ca.DM.zeros(nr))
         lo, hi = ca.DM(self.lo), ca.DM(self.hi)
         z = ca.DM(self.unconstrained()) @ ws
         f = ca.fmin(ca.fmax(z, lo), hi)
         free = f == z  # within the limits (one comparison, not two; one at a bound exactly is free there)
         n = self.iterations
-        done: Any = ca.logic_not(ok)
-        all_free: Any = ca.SX(1)
-        for k in range(n):
-            all_free = ca.logic_and(all_free, free[k])
-        done = ca.logic_or(done, all_free)
+        n_free: Any = free[0]
+        for k in range(1, n):
+            n_free = n_free + free[k]
+        done = 1 - ok * (n_free < n - 0.5)  # not ok, or every thruster free
         return f, free, ws, done, ok
 
     def step(self, f: Any, free: Any, ws: Any, m: Any) -> tuple[Any, Any, Any]:
@@ -169,9 +170,13 @@ class BoundedAllocation:
         zf = f + p
         c = [ca.fmin(ca.fmax(zf[k], lo[k]), hi[k]) for k in range(n)]  # its clip
         out = [c[k] != zf[k] for k in range(n)]  # beyond a limit
-        viol: Any = out[0]
+        # the flags (0/1) combine by products and sums, exact, without the compares of
+        # CasADi's logic_and/or/not (each a compare with zero, a flag transfer and a select
+        # in single-precision C): and = product, not = 1 - x, or = sum > 0.5
+        n_out: Any = out[0]
         for k in range(1, n):
-            viol = ca.logic_or(viol, out[k])
+            n_out = n_out + out[k]
+        viol = n_out > 0.5
         # ratio test: the largest alpha <= 1 with f + alpha p within the limits, the
         # smallest num_k / den_k = |c_k - f_k| / |p_k| (1 for a thruster within its limits,
         # 0 / 0 never taken for a fixed one), compared by cross-multiplication; the
@@ -201,16 +206,16 @@ class BoundedAllocation:
         best: Any = wrong[0]
         for k in range(1, n):
             best = ca.fmax(best, wrong[k])
-        release_any = ca.logic_and(ca.logic_not(viol), best > 0)
+        release_any = (1 - viol) * (best > 0)
         f_next = ca.SX.zeros(n)
         free_next = ca.SX.zeros(n)
         for k in range(n):
-            hit = ca.logic_and(out[k], nums[k] * den <= num * dens[k])  # a blocking thruster
+            hit = out[k] * (nums[k] * den <= num * dens[k])  # a blocking thruster
             # a blocking thruster exactly at its limit: f + alpha p + p is beyond zf = f + p
             # (rounding is monotone), which is beyond the limit, so the clip gives c_k
             f_next[k] = ca.fmin(ca.fmax(f[k] + alpha * p[k] + hit * p[k], lo[k]), hi[k])
-            free_next[k] = free[k] - hit + ca.logic_and(release_any, wrong[k] >= best)
-        done = ca.logic_and(ca.logic_not(viol), ca.logic_not(release_any))
+            free_next[k] = free[k] - hit + release_any * (wrong[k] >= best)
+        done = (1 - viol) * (1 - release_any)
         return f_next, free_next, done
 
     def __call__(self, w: Any, iterations: int | None = None) -> Any:

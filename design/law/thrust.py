@@ -75,7 +75,7 @@ def build_thrust(es: ExtendedStateModel, P: OnboardParameters) -> ThrustFunction
     # trigonometry's cost stays that of its fast range (a huge argument takes the slow
     # range reduction); beyond the range, or not finite, the thrusts fall back (bit 8)
     yaw_raw = r[co.GUARD_YAW]
-    yaw_ok = ca.logic_and(yaw_raw == yaw_raw, ca.fabs(yaw_raw) <= YAW_REFERENCE_RANGE)
+    yaw_ok = ca.fabs(yaw_raw) <= YAW_REFERENCE_RANGE  # false for NaN
     yaw = wrap(ca.fmin(ca.fmax(yaw_raw, -YAW_REFERENCE_RANGE), YAW_REFERENCE_RANGE))
     if cascaded:
         # tilt the guard's z axis onto F (in the yaw-aligned frame), collective along z
@@ -113,8 +113,9 @@ def build_thrust(es: ExtendedStateModel, P: OnboardParameters) -> ThrustFunction
     weights = np.array([P.soft_force_weight if k == co.WRENCH_FX else 1.0 for k in rows]) if cascaded else None
     alloc = BoundedAllocation(P.W[rows], lo, hi, weights)
     f0, free0, ws, done0, ok = alloc.initial(wrench_rows)
-    ok = ca.logic_and(ok, yaw_ok)
-    done0 = ca.logic_or(done0, ca.logic_not(yaw_ok))
+    # flags as products (allocation.step): ok and yaw_ok; done0 or not yaw_ok
+    ok = ok * yaw_ok
+    done0 = 1 - yaw_ok * (1 - done0)
     n_u, n_r = P.W.shape[1], len(rows)
     # one CSE pass (g_1 and g_3 share the trigonometry)
     pre_out = ca.cse(ca.vertcat(f0, free0, ws, done0, ok, set_index(free0)))
