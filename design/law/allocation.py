@@ -47,8 +47,10 @@ class BoundedAllocation:
       optimum (one constant matrix, precomputed: no division), clipped; the clipped
       thrusters start fixed at their bound (one exactly at a bound starts free, at it).
       ``done_0`` when nothing was clipped (the
-      unconstrained optimum is the answer); ``ok`` when the wrench is finite (a
-      non-finite one is replaced by zero here, and the caller falls back).
+      unconstrained optimum is the answer); ``ok`` when the wrench is finite. A
+      non-finite wrench gives ``done_0`` (no step needed) and thrusts within the limits
+      (the clip gives lo for NaN), which the caller replaces by its fallback: it is not
+      replaced by zero here (a select per entry of w_s and of the optimum in the C).
     - :meth:`step` (f, free, w_s, K -> f, free, done): one iteration of the active-set
       method. Solve with the current set: z = K r, K = :meth:`solve_gain` of the set (the
       firmware reads it from :meth:`table`, precomputed for the 2^n sets: no division;
@@ -140,7 +142,6 @@ class BoundedAllocation:
         ok: Any = ca.fabs(ws[0]) < 1e30
         for k in range(1, nr):
             ok = ok * (ca.fabs(ws[k]) < 1e30)
-        ws = ca.if_else(ok, ws, ca.DM.zeros(nr))
         lo, hi = ca.DM(self.lo), ca.DM(self.hi)
         z = ca.DM(self.unconstrained()) @ ws
         f = ca.fmin(ca.fmax(z, lo), hi)

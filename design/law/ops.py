@@ -60,3 +60,35 @@ def sin_cos(a: Any) -> tuple[Any, Any]:
     s = t * _horner(z, SIN_HALF)
     c = _horner(z, COS_HALF)
     return 2 * (s * c), 1 - 2 * (s * s)
+
+
+#: the error target of :func:`odd_polynomial` [rad]: below half an ulp of the angles it
+#: gives (|angle| < 1.2 rad, ulp 1.2e-7), like :data:`SIN_COS_ERROR`
+ODD_POLYNOMIAL_ERROR = 1e-8
+#: the most terms :func:`odd_polynomial` uses; beyond, the caller keeps the library function
+ODD_POLYNOMIAL_TERMS = 8
+
+
+def odd_polynomial(f: Any, x_max: float, error: float = ODD_POLYNOMIAL_ERROR) -> tuple[float, ...] | None:
+    """Coefficients (a_0, a_1, ...) with the odd function ``f`` (NumPy, double) equal to
+    x (a_0 + a_1 x^2 + ...) within ``error`` on |x| <= ``x_max``: the fewest terms (at most
+    :data:`ODD_POLYNOMIAL_TERMS`) whose least-squares fit on 4,000 Chebyshev nodes of
+    [0, x_max] is within ``error`` on 20,001 points of it; None when no such polynomial
+    exists (f too curved there: the caller keeps the library function). The fit is in
+    u = x / x_max, then scaled, so that the powers stay of order one."""
+    if not (np.isfinite(x_max) and x_max > 0):
+        raise ValueError(f"x_max = {x_max!r}: must be finite and > 0")
+    u = 0.5 + 0.5 * np.cos(np.pi * (np.arange(4000) + 0.5) / 4000)
+    check = np.linspace(0.0, 1.0, 20001)
+    for n in range(1, ODD_POLYNOMIAL_TERMS + 1):
+        basis = np.stack([u ** (2 * k + 1) for k in range(n)], axis=1)
+        b = np.linalg.lstsq(basis, f(x_max * u), rcond=None)[0]
+        got = sum(bk * check ** (2 * k + 1) for k, bk in enumerate(b))
+        if np.max(np.abs(got - f(x_max * check))) <= error:
+            return tuple(float(bk / x_max ** (2 * k + 1)) for k, bk in enumerate(b))
+    return None
+
+
+def odd(x: Any, coefficients: tuple[float, ...]) -> Any:
+    """x (a_0 + a_1 x^2 + ...) by Horner's rule in x^2 (:func:`odd_polynomial`'s form)."""
+    return x * _horner(x * x, coefficients)

@@ -5,6 +5,7 @@ runs (``pre``, ``step`` at most n times, ``post``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -12,7 +13,7 @@ import numpy as np
 from aerobat.design.controller import Structure
 from aerobat.design.extended_state import ExtendedStateModel
 from aerobat.design.law.allocation import BoundedAllocation, flat
-from aerobat.design.law.ops import sin_cos, wrap
+from aerobat.design.law.ops import odd, odd_polynomial, sin_cos, wrap
 from aerobat.design.law.parameters import STATUS_THRUST_FALLBACK, YAW_REFERENCE_RANGE, OnboardParameters
 from aerobat.design.law.state import NG, NX, unpack
 from aerobat.design.simplify import rotation
@@ -47,6 +48,25 @@ def set_index(free: ca.SX) -> ca.SX:
     for j in range(free.numel()):
         out = out + 2.0**j * free[j]
     return out
+
+
+def tilt(x: Any, limit: float, forward: Any, inverse: Any, library: Any, domain: float | None) -> Any:
+    """inverse(x) limited to +-``limit`` [rad] (``inverse`` asin or atan: odd and
+    increasing; ``forward`` its inverse, sin or tan). The same as clipping x to
+    +-forward(limit) first, so on that range an odd polynomial
+    (:func:`~aerobat.design.law.ops.odd_polynomial`, within 1e-8 rad) replaces the library
+    call (asinf and atanf: a rational approximation each, with a division, about 45
+    instructions on the Cortex-M4F, and the division a software one on the ESP32); a
+    NaN x gives -limit either way (C99 fmax). Where no polynomial of at most 8 terms is
+    within 1e-8 (limits beyond about 0.7 rad) the library function is kept, x first
+    clipped to +-``domain`` (asin's, 1; None: no clip)."""
+    coefficients = odd_polynomial(inverse, float(forward(limit)))
+    if coefficients is not None:
+        edge = float(forward(limit))
+        return odd(ca.fmin(ca.fmax(x, -edge), edge), coefficients)
+    if domain is not None:
+        x = ca.fmin(ca.fmax(x, -domain), domain)
+    return ca.fmin(ca.fmax(library(x), -limit), limit)
 
 
 def build_thrust(es: ExtendedStateModel, P: OnboardParameters) -> ThrustFunctions:
@@ -85,8 +105,8 @@ def build_thrust(es: ExtendedStateModel, P: OnboardParameters) -> ThrustFunction
         # = atan(F_x / max(F_z, 1e-6 N)) (the same for N > 0; atan of the quotient is
         # what atan2 does for a positive second argument, without its quadrant logic)
         N = ca.fmax(ca.norm_2(Fy), 1e-6)
-        roll_d = ca.fmin(ca.fmax(ca.asin(ca.fmin(ca.fmax(-Fy[1] * (1 / N), -1), 1)), -P.tilt_limit), P.tilt_limit)
-        pitch_d = ca.fmin(ca.fmax(ca.atan(Fy[0] / ca.fmax(Fy[2], 1e-6 * N)), -P.tilt_limit), P.tilt_limit)
+        roll_d = tilt(-Fy[1] * (1 / N), P.tilt_limit, np.sin, np.arcsin, ca.asin, 1.0)
+        pitch_d = tilt(Fy[0] / ca.fmax(Fy[2], 1e-6 * N), P.tilt_limit, np.tan, np.arctan, ca.atan, None)
         eta_d = ca.vertcat(roll_d, pitch_d, yaw)
         # lift and the three moments; plus the x force with a small weight and target 0:
         # the side thrusters push forward only, so without it the allocation may fire both

@@ -136,11 +136,12 @@ def test_host_build_is_warning_free_and_references_no_double_routine(paper_compo
         nm = subprocess.run(["nm", "-u", str(obj)], check=True, capture_output=True, text=True).stdout
         names += [line.split()[-1] for line in nm.splitlines() if line.strip()]
     assert double_symbols(names) == [], names
-    # the check can see math calls at all: the float calls the law makes (the tilt's asin and
-    # atan, the norm's sqrt, the angle wrap's floor); the attitude's sines and cosines are
-    # the half-angle polynomials (design.law.ops.sin_cos), no library call
-    assert {"sqrtf", "floorf", "asinf", "atanf"} <= set(names), names
-    assert not {"sinf", "cosf", "sincosf"} & set(names), names
+    # the check can see math calls at all: the float calls the law makes (the norm's sqrt,
+    # the angle wrap's floor); the attitude's sines and cosines are the half-angle
+    # polynomials (design.law.ops.sin_cos), the tilt's asin and atan odd polynomials on
+    # the default tilt limit (design.law.thrust.tilt), no library call
+    assert {"sqrtf", "floorf"} <= set(names), names
+    assert not {"sinf", "cosf", "sincosf", "asinf", "atanf"} & set(names), names
 
 
 def test_no_heap_no_static_mutable_state(paper_component) -> None:

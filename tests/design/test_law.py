@@ -22,8 +22,9 @@ from aerobat.design.law import (
 )
 from aerobat.design.law.allocation import RIDGE, flat
 from aerobat.design.law.observe import FILTER_BOUND
-from aerobat.design.law.ops import SIN_COS_ERROR, sin_cos, wrap
+from aerobat.design.law.ops import ODD_POLYNOMIAL_ERROR, SIN_COS_ERROR, odd_polynomial, sin_cos, wrap
 from aerobat.design.law.state import block
+from aerobat.design.law.thrust import tilt
 from aerobat.symbolic.thrusters import wrench_matrix
 
 
@@ -306,3 +307,37 @@ def test_sin_cos_polynomials_within_their_error_on_the_clamped_range() -> None:
     assert np.abs(s - np.sin(x.ravel())).max() <= SIN_COS_ERROR
     assert np.abs(c - np.cos(x.ravel())).max() <= SIN_COS_ERROR
     assert abs(float(f(2 * np.pi)[0])) > 1e3 * SIN_COS_ERROR
+
+
+@pytest.mark.parametrize("limit", [0.1, 0.3, 0.6, 0.9])
+def test_the_tilt_polynomials_match_the_clipped_library_functions(limit: float) -> None:
+    """thrust.tilt: asin(x) and atan(x) limited to +-limit, by an odd polynomial on the
+    clipped x (ops.odd_polynomial) where one of at most 8 terms is within 1e-8 (limits
+    0.1, 0.3 (the default) and 0.6: 3-7 terms), by the library function beyond (0.9).
+    Against NumPy on 20,001 points past both edges and at NaN (-limit, as before): within
+    ODD_POLYNOMIAL_ERROR (1e-8), and in float32 (the coefficients and each operation
+    rounded as in the generated C) within 2 ulp of the limit's angle."""
+    x = ca.SX.sym("x")
+    cases = ((np.sin, np.arcsin, ca.asin, 1.0, 1.5), (np.tan, np.arctan, ca.atan, None, 4.0))
+    for forward, inverse, library, domain, span in cases:
+        f = ca.Function("t", [x], [tilt(x, limit, forward, inverse, library, domain)])
+        coefficients = odd_polynomial(inverse, float(forward(limit)))
+        assert (coefficients is None) == (limit == 0.9)
+        xs = np.linspace(-span, span, 20001)
+        got = np.array(f(xs.reshape(1, -1))).ravel()
+        want = np.clip(inverse(np.clip(xs, -1, 1) if domain else xs), -limit, limit)
+        assert np.abs(got - want).max() <= ODD_POLYNOMIAL_ERROR
+        assert float(f(np.nan)) == pytest.approx(-limit, abs=ODD_POLYNOMIAL_ERROR)
+        if coefficients is not None:
+            edge = np.float32(forward(limit))
+            c32 = np.float32(np.clip(xs, -edge, edge))
+            acc = np.float32(coefficients[-1])
+            for a in coefficients[-2::-1]:
+                acc = np.float32(a) + (c32 * c32) * acc
+            assert np.abs((c32 * acc).astype(float) - want).max() <= 2 * np.spacing(np.float32(limit))
+
+
+def test_odd_polynomial_refuses_a_range_that_is_not_positive() -> None:
+    for bad in (0.0, -1.0, np.nan, np.inf):
+        with pytest.raises(ValueError, match="x_max"):
+            odd_polynomial(np.arctan, bad)
