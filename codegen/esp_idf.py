@@ -40,6 +40,8 @@ from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
 
 TARGETS = ("esp32", "host")
+#: the generated parts of one allocation step: solve, then block or release
+STEP_PARTS = ("aerobat_gen_thrust_solve", "aerobat_gen_thrust_block", "aerobat_gen_thrust_release")
 
 
 def design_hash(design: Design) -> str:
@@ -233,7 +235,9 @@ def build_component(
     bnr = banner(model, design)
     fns = [
         renamed(law.thrust_pre, "aerobat_gen_thrust_pre"),
-        renamed(law.thrust_step, "aerobat_gen_thrust_step"),
+        renamed(law.thrust_solve, "aerobat_gen_thrust_solve"),
+        renamed(law.thrust_block, "aerobat_gen_thrust_block"),
+        renamed(law.thrust_release, "aerobat_gen_thrust_release"),
         renamed(law.thrust_post, "aerobat_gen_thrust_post"),
         renamed(law.integrate, "aerobat_gen_integrate"),
         renamed(law.observe, "aerobat_gen_observe"),
@@ -244,7 +248,7 @@ def build_component(
     # the work arrays the API passes: what the generated C reports it needs
     work = {name: _c_work(gen.source, name) for name in gen.work}
     w_o = work["aerobat_gen_observe"]
-    thrust_parts = ("thrust_pre", "thrust_step", "thrust_post", "integrate")
+    thrust_parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "integrate")
     w_t = {k: max(work[f"aerobat_gen_{p}"][k] for p in thrust_parts) for k in w_o}
     vals = {
         "BANNER": bnr.rstrip("\n"),
@@ -272,9 +276,11 @@ def build_component(
         "F_MIN": _floats(p.f_min),
         "F_MAX": _floats(p.f_max),
     }
-    if not in_place_safe(gen.source, "aerobat_gen_observe", 0, 0):
-        # aerobat_step passes the state's xhat as both the argument and the result
-        raise ValueError("aerobat_gen_observe reads xhat after writing xhat_next: extend the template (a copy)")
+    # aerobat_step passes the state's xhat as the observer's argument and result,
+    # aerobat_thrust the clipped optimum c as block's argument and result
+    for fn, a, r in (("aerobat_gen_observe", 0, 0), ("aerobat_gen_thrust_block", 3, 0)):
+        if not in_place_safe(gen.source, fn, a, r):
+            raise ValueError(f"{fn} reads its argument {a} after writing its result {r}: extend the template (a copy)")
     if any(w["sz_iw"] for w in work.values()):
         raise ValueError("the generated functions need an integer work vector: extend the template")
     vec = test_vectors(law, design)
@@ -291,10 +297,12 @@ def build_component(
         "test/arm_icount.h": bnr + _template("arm_icount.h"),
         "test_vectors.json": json.dumps(vec, indent=1) + "\n",
     }
-    # per control period, worst case: the allocation's step runs allocation_iterations
-    # times, the rest once
+    # per control period, worst case: the allocation's step (solve, then block or release)
+    # runs allocation_iterations times, the rest once
+    ops = gen.ops
     per_step = {
-        k: sum(v[k] * (law.allocation.iterations if n.endswith("_step") else 1) for n, v in gen.ops.items())
+        k: sum(v[k] for n, v in ops.items() if n not in STEP_PARTS)
+        + law.allocation.iterations * (ops["aerobat_gen_thrust_solve"][k] + max(ops[n][k] for n in STEP_PARTS[1:]))
         for k in ("divisions", "square_roots")
     }
     manifest = {

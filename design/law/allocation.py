@@ -153,31 +153,41 @@ class BoundedAllocation:
         done = 1 - ok * (n_free < n - 0.5)  # not ok, or every thruster free
         return f, free, ws, done, ok
 
-    def step(self, f: Any, free: Any, ws: Any, m: Any) -> tuple[Any, Any, Any]:
-        """One active-set step (class docstring); ``m``: :meth:`solve_gain` of ``free``,
-        row by row (:func:`flat`)."""
+    def solve(self, f: Any, free: Any, ws: Any, m: Any) -> tuple[Any, Any, Any]:
+        """The first part of :meth:`step`: (d, c, viol) with d = z - f (z = K r the
+        subspace optimum and the multipliers, ``m`` :meth:`solve_gain` of ``free`` row by
+        row, :func:`flat`), c the clip of f + free d and viol 1 when a free thruster's
+        optimum is beyond a limit. The firmware then runs :meth:`block` (viol) or
+        :meth:`release` (not viol), the two halves of the rest of the step."""
         A = self.A
         nr, n = A.shape
         lo, hi = ca.DM(self.lo), ca.DM(self.hi)
-        fixed = 1 - free
-        r = ws - ca.DM(A) @ (fixed * f)
+        r = ws - ca.DM(A) @ ((1 - free) * f)
         z = ca.vertcat(*[ca.dot(ca.vertcat(*[m[k * nr + j] for j in range(nr)]), r) for k in range(n)])
         # written with products of 0/1 flags and fmin/fmax where CasADi's if_else (four
         # operations, two of them selects) is not needed, and without index bookkeeping:
         # fewer operations, fewer comparisons (each a compare, a flag transfer and a select
         # in single-precision C)
         d = z - f
-        p = free * d  # from f to the subspace optimum (fixed thrusters stay)
-        zf = f + p
-        c = [ca.fmin(ca.fmax(zf[k], lo[k]), hi[k]) for k in range(n)]  # its clip
-        out = [c[k] != zf[k] for k in range(n)]  # beyond a limit
+        zf = f + free * d  # the subspace optimum (fixed thrusters stay)
+        c = ca.fmin(ca.fmax(zf, lo), hi)  # its clip
         # the flags (0/1) combine by products and sums, exact, without the compares of
         # CasADi's logic_and/or/not (each a compare with zero, a flag transfer and a select
         # in single-precision C): and = product, not = 1 - x, or = sum > 0.5
-        n_out: Any = out[0]
+        n_out: Any = c[0] != zf[0]
         for k in range(1, n):
-            n_out = n_out + out[k]
-        viol = n_out > 0.5
+            n_out = n_out + (c[k] != zf[k])
+        return d, c, n_out > 0.5
+
+    def block(self, f: Any, free: Any, d: Any, c: Any) -> tuple[Any, Any]:
+        """The step when a free thruster's optimum is beyond a limit (:meth:`solve`'s viol):
+        (f_next, free_next), from f towards the optimum until the first thruster reaches
+        its limit, that one fixed."""
+        n = self.iterations
+        lo, hi = ca.DM(self.lo), ca.DM(self.hi)
+        p = free * d  # from f to the subspace optimum
+        zf = f + p
+        out = [c[k] != zf[k] for k in range(n)]  # beyond a limit
         # ratio test: the largest alpha <= 1 with f + alpha p within the limits, the
         # smallest num_k / den_k = |c_k - f_k| / |p_k| (1 for a thruster within its limits,
         # 0 / 0 never taken for a fixed one), compared by cross-multiplication; the
@@ -191,7 +201,23 @@ class BoundedAllocation:
             take = nums[k] * den < num * dens[k]
             keep = 1 - take
             num, den = take * nums[k] + keep * num, take * dens[k] + keep * den
-        alpha = num / den  # 1 when nothing is beyond a limit
+        alpha = num / den
+        f_next = ca.SX.zeros(n)
+        free_next = ca.SX.zeros(n)
+        for k in range(n):
+            hit = out[k] * (nums[k] * den <= num * dens[k])  # a blocking thruster
+            # a blocking thruster exactly at its limit: f + alpha p + p is beyond zf = f + p
+            # (rounding is monotone), which is beyond the limit, so the clip gives c_k
+            f_next[k] = ca.fmin(ca.fmax(f[k] + alpha * p[k] + hit * p[k], lo[k]), hi[k])
+            free_next[k] = free[k] - hit
+        return f_next, free_next
+
+    def release(self, f: Any, free: Any, d: Any) -> tuple[Any, Any]:
+        """The step when the subspace optimum is within the limits (not :meth:`solve`'s
+        viol): f_next is that optimum (:meth:`solve`'s c, equal to f + free d then);
+        (free_next, release_any): the fixed thruster whose multiplier is the largest of
+        wrong sign released, if there is one (else the step is ``done``)."""
+        n = self.iterations
         # release: the fixed thruster whose z is the farthest inside its range (its
         # multiplier rho (f_k - z_k) of the wrong sign), past a tolerance. A fixed
         # thruster is exactly at a bound, so (lo + hi - 2 f_k) / (hi - lo) is +1 at the
@@ -201,21 +227,25 @@ class BoundedAllocation:
         tol = RELEASE_TOLERANCE * (hi_n - lo_n)
         inv_range = 1 / (hi_n - lo_n)
         wrong = [
-            fixed[k] * (((lo_n[k] + hi_n[k]) * inv_range[k] - 2 * inv_range[k] * f[k]) * d[k] - tol[k])
+            (1 - free[k]) * (((lo_n[k] + hi_n[k]) * inv_range[k] - 2 * inv_range[k] * f[k]) * d[k] - tol[k])
             for k in range(n)
         ]
         best: Any = wrong[0]
         for k in range(1, n):
             best = ca.fmax(best, wrong[k])
-        release_any = (1 - viol) * (best > 0)
-        f_next = ca.SX.zeros(n)
-        free_next = ca.SX.zeros(n)
-        for k in range(n):
-            hit = out[k] * (nums[k] * den <= num * dens[k])  # a blocking thruster
-            # a blocking thruster exactly at its limit: f + alpha p + p is beyond zf = f + p
-            # (rounding is monotone), which is beyond the limit, so the clip gives c_k
-            f_next[k] = ca.fmin(ca.fmax(f[k] + alpha * p[k] + hit * p[k], lo[k]), hi[k])
-            free_next[k] = free[k] - hit + release_any * (wrong[k] >= best)
+        release_any = best > 0
+        free_next = ca.vertcat(*[free[k] + release_any * (wrong[k] >= best) for k in range(n)])
+        return free_next, release_any
+
+    def step(self, f: Any, free: Any, ws: Any, m: Any) -> tuple[Any, Any, Any]:
+        """One active-set step (class docstring; ``m``: :meth:`solve_gain` of ``free``, row
+        by row, :func:`flat`): :meth:`solve`, then :meth:`block` or :meth:`release`, as
+        the firmware runs them (there with a branch, here with selects)."""
+        d, c, viol = self.solve(f, free, ws, m)
+        f_block, free_block = self.block(f, free, d, c)
+        free_release, release_any = self.release(f, free, d)
+        f_next = ca.if_else(viol, f_block, c)
+        free_next = ca.if_else(viol, free_block, free_release)
         done = (1 - viol) * (1 - release_any)
         return f_next, free_next, done
 

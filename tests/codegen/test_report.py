@@ -96,8 +96,8 @@ def _c_ops(source: str) -> dict[str, dict[str, int]]:
 
 def test_divisions_and_square_roots_match_an_independent_count(paper_component, tmp_path) -> None:
     """The manifest's counts against the division operators and sqrtf calls of the C text
-    (the allocation step's body at most ALLOC_STEPS times per period, every other function
-    once: the worst case) and
+    (the allocation step, solve and the larger of block and release, at most ALLOC_STEPS
+    times per period, every other function once: the worst case) and
     against the FPU instructions of the Cortex-M4F objects: the same square roots, no
     more divisions (gcc turns a division by a power of two held in a variable into a
     multiplication, which the C count keeps), none in the hand-written API."""
@@ -105,11 +105,14 @@ def test_divisions_and_square_roots_match_an_independent_count(paper_component, 
     steps = int(re.search(r"#define ALLOC_STEPS (\d+)", comp.files["src/aerobat_guard.c"]).group(1))  # type: ignore[union-attr]
     rows = {r["key"]: r["value"] for r in json.loads(comp.files["manifest.json"])["resources"]}
     c_ops = _c_ops(comp.files["src/aerobat_gen.c"])
-    assert set(c_ops) == {
-        f"aerobat_gen_{n}" for n in ("thrust_pre", "thrust_step", "thrust_post", "integrate", "observe")
-    }
+    parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "integrate", "observe")
+    assert set(c_ops) == {f"aerobat_gen_{n}" for n in parts}
+    # a step is solve, then block or release: the worst case takes the larger of the two
+    step = ("aerobat_gen_thrust_solve", "aerobat_gen_thrust_block", "aerobat_gen_thrust_release")
     per_c = {
-        op: sum(v[op] * (steps if fn.endswith("_step") else 1) for fn, v in c_ops.items()) for op in ("div", "sqrt")
+        op: sum(v[op] for fn, v in c_ops.items() if fn not in step)
+        + steps * (c_ops[step[0]][op] + max(c_ops[step[1]][op], c_ops[step[2]][op]))
+        for op in ("div", "sqrt")
     }
     assert (rows["divisions"], rows["square_roots"]) == (per_c["div"], per_c["sqrt"]), per_c
     assert rows["divisions"] == comp.divisions_per_step
@@ -118,7 +121,8 @@ def test_divisions_and_square_roots_match_an_independent_count(paper_component, 
     gen, api = (_arm_ops(o) for o in rep.objects)
     assert all(v == {"vdiv.f32": 0, "vsqrt.f32": 0} for v in api.values()), api
     per = {
-        op: sum(v[op] * (steps if fn.endswith("_step") else 1) for fn, v in gen.items())
+        op: sum(v[op] for fn, v in gen.items() if fn not in step)
+        + steps * (gen[step[0]][op] + max(gen[step[1]][op], gen[step[2]][op]))
         for op in ("vdiv.f32", "vsqrt.f32")
     }
     assert per["vsqrt.f32"] == rows["square_roots"], per

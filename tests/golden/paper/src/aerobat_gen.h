@@ -24,12 +24,24 @@ int aerobat_gen_thrust_pre_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
 #define aerobat_gen_thrust_pre_SZ_RES 6
 #define aerobat_gen_thrust_pre_SZ_IW 0
 #define aerobat_gen_thrust_pre_SZ_W 0
-int aerobat_gen_thrust_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int aerobat_gen_thrust_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define aerobat_gen_thrust_step_SZ_ARG 4
-#define aerobat_gen_thrust_step_SZ_RES 4
-#define aerobat_gen_thrust_step_SZ_IW 0
-#define aerobat_gen_thrust_step_SZ_W 0
+int aerobat_gen_thrust_solve(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int aerobat_gen_thrust_solve_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define aerobat_gen_thrust_solve_SZ_ARG 4
+#define aerobat_gen_thrust_solve_SZ_RES 3
+#define aerobat_gen_thrust_solve_SZ_IW 0
+#define aerobat_gen_thrust_solve_SZ_W 0
+int aerobat_gen_thrust_block(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int aerobat_gen_thrust_block_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define aerobat_gen_thrust_block_SZ_ARG 4
+#define aerobat_gen_thrust_block_SZ_RES 3
+#define aerobat_gen_thrust_block_SZ_IW 0
+#define aerobat_gen_thrust_block_SZ_W 0
+int aerobat_gen_thrust_release(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int aerobat_gen_thrust_release_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define aerobat_gen_thrust_release_SZ_ARG 3
+#define aerobat_gen_thrust_release_SZ_RES 3
+#define aerobat_gen_thrust_release_SZ_IW 0
+#define aerobat_gen_thrust_release_SZ_W 0
 int aerobat_gen_thrust_post(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int aerobat_gen_thrust_post_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define aerobat_gen_thrust_post_SZ_ARG 2

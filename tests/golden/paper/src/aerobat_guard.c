@@ -105,9 +105,9 @@ uint32_t aerobat_thrust(aerobat_state_t *s, const float ref[AEROBAT_NREF], float
     float *res[THRUST_SZ_RES];
     float w[THRUST_SZ_W > 0 ? THRUST_SZ_W : 1];
     /* the allocation's iterate and the step's result, swapped after each step (no copy) */
-    float f_a[AEROBAT_NU], f_b[AEROBAT_NU], free_a[AEROBAT_NU], free_b[AEROBAT_NU], ws[NR];
+    float f_a[AEROBAT_NU], f_b[AEROBAT_NU], free_a[AEROBAT_NU], free_b[AEROBAT_NU], ws[NR], d[AEROBAT_NU];
     float *f = f_a, *f_next = f_b, *free_ = free_a, *free_next = free_b, *swap;
-    float done = 0.0F, ok = 0.0F, status = 0.0F, set = 0.0F, xint[6];
+    float done = 0.0F, ok = 0.0F, status = 0.0F, set = 0.0F, viol = 0.0F, xint[6];
     int k;
     /* the law, the wrench, the allocation's clipped unconstrained optimum */
     arg[0] = s->xhat;
@@ -119,17 +119,33 @@ uint32_t aerobat_thrust(aerobat_state_t *s, const float ref[AEROBAT_NREF], float
     res[4] = &ok;
     res[5] = &set; /* the index of the free set in ALLOC_K: sum of 2^j over the free thrusters j */
     aerobat_gen_thrust_pre(arg, res, 0, w, 0);
-    /* at most ALLOC_STEPS active-set steps, until the optimum (done) */
+    /* at most ALLOC_STEPS active-set steps, until the optimum (done); each step solves
+     * with the current set, then either moves to the first limit and fixes that thruster
+     * (block) or takes the optimum c and releases a thruster or is done (release) */
     for (k = 0; k < ALLOC_STEPS && !(done > 0.5F); ++k) {
         arg[0] = f;
         arg[1] = free_;
         arg[2] = ws;
         arg[3] = ALLOC_K[(unsigned)set];
-        res[0] = f_next;
-        res[1] = free_next;
-        res[2] = &done;
-        res[3] = &set;
-        aerobat_gen_thrust_step(arg, res, 0, w, 0);
+        res[0] = d;
+        res[1] = f_next; /* c, the clipped optimum: f_next unless block moves it */
+        res[2] = &viol;
+        aerobat_gen_thrust_solve(arg, res, 0, w, 0);
+        arg[2] = d;
+        if (viol > 0.5F) {
+            /* over c: block reads every entry of c before it writes that entry of f_next
+             * (checked at generation) */
+            arg[3] = f_next;
+            res[0] = f_next;
+            res[1] = free_next;
+            res[2] = &set;
+            aerobat_gen_thrust_block(arg, res, 0, w, 0);
+        } else {
+            res[0] = free_next;
+            res[1] = &done;
+            res[2] = &set;
+            aerobat_gen_thrust_release(arg, res, 0, w, 0);
+        }
         swap = f;
         f = f_next;
         f_next = swap;
