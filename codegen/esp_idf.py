@@ -20,6 +20,7 @@ the model and the design it comes from.
 
 from __future__ import annotations
 
+import itertools
 import json
 import re
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from aerobat import __version__
@@ -170,6 +172,25 @@ def _vectors_header(vec: dict[str, Any], bnr: str, nu: int) -> str:
     )
 
 
+def pre_and_integrate(law: OnboardLaw) -> ca.Function:
+    """``aerobat_gen_thrust_pre``: the law's ``thrust_pre`` with ``integrate``'s output
+    (the position error's integral after the period) as a seventh output, both of
+    (xhat, ref): one generated function, the tracking error computed once and one call
+    fewer in aerobat_thrust (the integral's expression is unchanged)."""
+    xhat, ref = law.thrust_pre.sx_in()
+    outs = [*law.thrust_pre.call([xhat, ref]), law.integrate.call([xhat, ref])[0]]
+    sizes = [int(o.numel()) for o in outs]
+    joined = ca.cse(ca.vertcat(*outs))
+    cuts = np.cumsum([0, *sizes])
+    return ca.Function(
+        "aerobat_gen_thrust_pre",
+        [xhat, ref],
+        [joined[int(a) : int(b)] for a, b in itertools.pairwise(cuts)],
+        law.thrust_pre.name_in(),
+        [*law.thrust_pre.name_out(), "xint_next"],
+    )
+
+
 def check_exportable(design: Design) -> None:
     """Refuse to export a design whose spec switches the swing damper on
     (:mod:`aerobat.design.law.swing`): the damper adds to the law's reference from
@@ -234,12 +255,11 @@ def build_component(
     law = law or onboard_law(model, design)
     bnr = banner(model, design)
     fns = [
-        renamed(law.thrust_pre, "aerobat_gen_thrust_pre"),
+        pre_and_integrate(law),
         renamed(law.thrust_solve, "aerobat_gen_thrust_solve"),
         renamed(law.thrust_block, "aerobat_gen_thrust_block"),
         renamed(law.thrust_release, "aerobat_gen_thrust_release"),
         renamed(law.thrust_post, "aerobat_gen_thrust_post"),
-        renamed(law.integrate, "aerobat_gen_integrate"),
         renamed(law.observe, "aerobat_gen_observe"),
     ]
     gen = generate(fns, "aerobat_gen", bnr, float_pass=float_pass)
@@ -248,7 +268,7 @@ def build_component(
     # the work arrays the API passes: what the generated C reports it needs
     work = {name: _c_work(gen.source, name) for name in gen.work}
     w_o = work["aerobat_gen_observe"]
-    thrust_parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "integrate")
+    thrust_parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post")
     w_t = {k: max(work[f"aerobat_gen_{p}"][k] for p in thrust_parts) for k in w_o}
     vals = {
         "BANNER": bnr.rstrip("\n"),

@@ -291,7 +291,7 @@ def test_the_generated_c_keeps_only_what_the_component_calls(paper_component) ->
     ``*_work`` (read at generation) stay, in the source and the header."""
     comp, _ = paper_component
     src, hdr = comp.files["src/aerobat_gen.c"], comp.files["src/aerobat_gen.h"]
-    parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "integrate", "observe")
+    parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "observe")
     entries = [f"aerobat_gen_{n}" for n in parts]
     exported = re.findall(r"^CASADI_SYMBOL_EXPORT [^\n(]*?\b(\w+)\(", src, re.M)
     assert sorted(exported) == sorted(entries + [f"{e}_work" for e in entries])

@@ -105,7 +105,7 @@ def test_divisions_and_square_roots_match_an_independent_count(paper_component, 
     steps = int(re.search(r"#define ALLOC_STEPS (\d+)", comp.files["src/aerobat_guard.c"]).group(1))  # type: ignore[union-attr]
     rows = {r["key"]: r["value"] for r in json.loads(comp.files["manifest.json"])["resources"]}
     c_ops = _c_ops(comp.files["src/aerobat_gen.c"])
-    parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "integrate", "observe")
+    parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "observe")
     assert set(c_ops) == {f"aerobat_gen_{n}" for n in parts}
     # a step is solve, then block or release: the worst case takes the larger of the two
     step = ("aerobat_gen_thrust_solve", "aerobat_gen_thrust_block", "aerobat_gen_thrust_release")

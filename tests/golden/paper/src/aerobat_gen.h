@@ -21,7 +21,7 @@ extern "C" {
 int aerobat_gen_thrust_pre(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int aerobat_gen_thrust_pre_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define aerobat_gen_thrust_pre_SZ_ARG 2
-#define aerobat_gen_thrust_pre_SZ_RES 6
+#define aerobat_gen_thrust_pre_SZ_RES 7
 #define aerobat_gen_thrust_pre_SZ_IW 0
 #define aerobat_gen_thrust_pre_SZ_W 0
 int aerobat_gen_thrust_solve(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -48,12 +48,6 @@ int aerobat_gen_thrust_post_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_
 #define aerobat_gen_thrust_post_SZ_RES 2
 #define aerobat_gen_thrust_post_SZ_IW 0
 #define aerobat_gen_thrust_post_SZ_W 0
-int aerobat_gen_integrate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int aerobat_gen_integrate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define aerobat_gen_integrate_SZ_ARG 2
-#define aerobat_gen_integrate_SZ_RES 1
-#define aerobat_gen_integrate_SZ_IW 0
-#define aerobat_gen_integrate_SZ_W 0
 int aerobat_gen_observe(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int aerobat_gen_observe_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define aerobat_gen_observe_SZ_ARG 5

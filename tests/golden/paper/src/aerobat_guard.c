@@ -5,7 +5,7 @@
 
 /* work sizes of the generated functions (from their *_work functions, at generation) */
 #define THRUST_SZ_ARG 4
-#define THRUST_SZ_RES 6
+#define THRUST_SZ_RES 7
 #define THRUST_SZ_W 0
 #define OBSERVE_SZ_ARG 5
 #define OBSERVE_SZ_RES 2
@@ -118,6 +118,9 @@ uint32_t aerobat_thrust(aerobat_state_t *s, const float ref[AEROBAT_NREF], float
     res[3] = &done;
     res[4] = &ok;
     res[5] = &set; /* the index of the free set in ALLOC_K: sum of 2^j over the free thrusters j */
+    /* the integral of the position error after this period (into a copy: the generated
+     * function reads s->xhat; written back at the end) */
+    res[6] = xint;
     aerobat_gen_thrust_pre(arg, res, 0, w, 0);
     /* at most ALLOC_STEPS active-set steps, until the optimum (done); each step solves
      * with the current set, then either moves to the first limit and fixes that thruster
@@ -160,12 +163,6 @@ uint32_t aerobat_thrust(aerobat_state_t *s, const float ref[AEROBAT_NREF], float
     res[1] = &status;
     aerobat_gen_thrust_post(arg, res, 0, w, 0);
     for (k = 0; k < AEROBAT_NU; ++k) s->u[k] = thrust[k];
-    /* the integral of the position error after this period (into a copy: the generated
-     * function reads s->xhat) */
-    arg[0] = s->xhat;
-    arg[1] = ref;
-    res[0] = xint;
-    aerobat_gen_integrate(arg, res, 0, w, 0);
     for (k = 0; k < 6; ++k) s->xhat[XINT + k] = xint[k];
     s->status = (uint32_t)status;
     return s->status;
