@@ -285,6 +285,7 @@ def build_component(
         "OBSERVE_SZ_ARG": str(w_o["sz_arg"]),
         "OBSERVE_SZ_RES": str(w_o["sz_res"]),
         "OBSERVE_SZ_W": str(w_o["sz_w"]),
+        "VALID_FLAGS": "\n".join(f"    valid[{k}] = (float)((valid_mask >> {k}) & 1u);" for k in range(NG)),
         "NR": str(law.thrust_pre.size_out(2)[0]),  # the allocation's rows: the size of ws
         "ALLOC_STEPS": str(law.allocation.iterations),
         "ALLOC_K": ",\n".join("    {" + _floats(row) + "}" for row in law.allocation.table()),

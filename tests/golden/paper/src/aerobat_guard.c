@@ -174,8 +174,13 @@ uint32_t aerobat_step(aerobat_state_t *s, const float y[AEROBAT_NY], uint32_t va
     float w[OBSERVE_SZ_W > 0 ? OBSERVE_SZ_W : 1];
     float valid[AEROBAT_NY];
     float status = 0.0F;
-    int k;
-    for (k = 0; k < AEROBAT_NY; ++k) valid[k] = (valid_mask >> k) & 1u ? 1.0F : 0.0F;
+    /* the mask's bits as 0/1 flags, written out (no loop, no branch) */
+    valid[0] = (float)((valid_mask >> 0) & 1u);
+    valid[1] = (float)((valid_mask >> 1) & 1u);
+    valid[2] = (float)((valid_mask >> 2) & 1u);
+    valid[3] = (float)((valid_mask >> 3) & 1u);
+    valid[4] = (float)((valid_mask >> 4) & 1u);
+    valid[5] = (float)((valid_mask >> 5) & 1u);
     arg[0] = s->xhat;
     arg[1] = s->u;
     arg[2] = y;
