@@ -7,12 +7,16 @@ docs/design.md, "Performance budget").
   and literals: the baseline any CasADi user gets);
 - the component's resource report (codegen/report.py, the table ``aerobat codegen``
   writes into manifest.json and README.md) next to the targets, PASS/FAIL per row:
-  instructions per entry point, typical (median over the test vectors) and worst case
-  (over the vectors and 5,000 fuzz steps); divisions and square roots; the ESP32
-  estimate; .text/.data/.bss on ARM (-Os) and Xtensa lx106 (-Os); RAM; the largest
-  static stack frame (-fstack-usage);
-- fuzzing: 10^6 random steps (NaN/Inf/huge inputs, validity, dt) of the ASan + UBSan
-  host build: no report, thrusts finite and within limits.
+  instructions per entry point (aerobat_swing, aerobat_thrust, aerobat_step; the period
+  is the three), typical (median over the test vectors) and worst case (over the vectors
+  and 5,000 fuzz steps); divisions and square roots; the ESP32 estimate; .text/.data/.bss
+  on ARM (-Os) and Xtensa lx106 (-Os), the swing damper's object alone too; RAM; the
+  largest static stack frame and aerobat_swing's (-fstack-usage);
+- the swing damper's rows again for the same design with the damper on (K = 15, 1, 1
+  1/s: the default spec has it off, and its aerobat_swing only checks its input);
+- fuzzing: 10^6 random steps (NaN/Inf/huge inputs, validity, dt, Aerobat's relative
+  angles) of the ASan + UBSan host build of the component with the damper on: no report,
+  thrusts finite and within limits, the damper's state and what it adds finite.
 
 ESP32 estimate: the Xtensa LX6 executes about one simple instruction per cycle, like the
 Cortex-M4 for this straight-line code, so cycles ~ the Cortex-M4F instruction count, plus
@@ -25,6 +29,7 @@ Run: .venv/bin/python benchmarks/codegen.py
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -37,7 +42,7 @@ from _common import model_and_design
 from aerobat.codegen import report
 from aerobat.codegen import targets as T
 from aerobat.codegen.esp_idf import build_component, write_component
-from aerobat.codegen.sil import STRICT
+from aerobat.codegen.sil import SOURCES, STRICT
 
 
 def main() -> None:
@@ -58,7 +63,8 @@ def main() -> None:
         dbl = sorted({ln.split()[-1] for ln in nm.splitlines() if "__aeabi_d" in ln or "__aeabi_f2d" in ln})
         c = counts[name]
         print(
-            f"Cortex-M4F, {name}: thrust {c['thrust']}, step {c['step']}, total {c['total']} instructions "
+            f"Cortex-M4F, {name}: swing {c['swing']}, thrust {c['thrust']}, step {c['step']}, total {c['total']} "
+            "instructions "
             f"per control period; double helpers linked: {dbl or 'none'}"
         )
     a, b = counts["aerobat"]["total"], counts["casadi default float"]["total"]
@@ -66,11 +72,19 @@ def main() -> None:
     table = report.rows(report.counted(json.loads(comp.files["manifest.json"])), report.measure(ours, tmp / "report"))
     print("resource report (codegen/report.py, as in the component's manifest.json and README), against the targets:")
     print(report.markdown(table, targets=True))
-    exe = tmp / "fuzz"
+    spec = dataclasses.replace(design.spec, swing_damping_roll=15.0, swing_damping_pitch=1.0, swing_damping_yaw=1.0)
+    damped = tmp / "damped"
+    comp_d = build_component(model, dataclasses.replace(design, spec=spec))
+    write_component(comp_d, damped)
+    table_d = report.rows(report.counted(json.loads(comp_d.files["manifest.json"])), report.measure(damped, tmp / "rd"))
+    print("the same design with the swing damper on (K = 15, 1, 1 1/s): its rows and the period")
+    keep = ("instructions.swing.", "instructions.period.", "text.", "stack.swing.", "ram.swing_state", "esp32.")
+    print(report.markdown([r for r in table_d if r.key.startswith(keep)], targets=True))
+    exe = tmp / "fuzz"  # the damped component: the same law, and the damper's filters run too
     subprocess.run(
         ["gcc", *STRICT, "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-DAEROBAT_FUZZ=1000000",
-         f"-I{ours}/include", f"-I{ours}/src", f"-I{ours}/test", str(ours / "src/aerobat_gen.c"),
-         str(ours / "src/aerobat_guard.c"), str(ours / "test/test_main.c"), "-lm", "-o", str(exe)],
+         f"-I{damped}/include", f"-I{damped}/src", f"-I{damped}/test", *(str(damped / s) for s in SOURCES),
+         str(damped / "test/test_main.c"), "-lm", "-o", str(exe)],
         check=True,
     )  # fmt: skip
     t0 = time.perf_counter()

@@ -7,6 +7,8 @@ Layout of the folder ``aerobat codegen`` writes (atomically):
     CMakeLists.txt  idf_component.yml  README.md
     include/aerobat_guard.h          the API (state struct, init, thrust, step)
     src/aerobat_guard.c              its implementation (from the template)
+    include/aerobat_swing.h          the swing damper (its state, init, aerobat_swing)
+    src/aerobat_swing.c              its implementation, the filters' coefficients as float
     src/aerobat_gen.c, aerobat_gen.h the generated observer and controller (float)
     examples/hover_task/main/main.c  a FreeRTOS task at the control rate
     test/test_main.c, test_vectors.h the harness (host, sanitizers, qemu) and the vectors as C arrays
@@ -34,8 +36,8 @@ from aerobat.codegen import report
 from aerobat.codegen.casadi_c import GeneratedC, float_literal, generate, renamed
 from aerobat.design.artefacts import Design
 from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
+from aerobat.design.law import swing as sw
 from aerobat.design.law.state import block
-from aerobat.errors import ArtefactError
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
 
@@ -81,6 +83,17 @@ def _c_work(source: str, name: str) -> dict[str, int]:
     return {k: int(got[k]) for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
 
 
+def _json_float(v: float) -> float | str:
+    """v for JSON: non-finite values as the strings "nan", "inf", "-inf" (JSON has no such number)."""
+    v = float(v)
+    return v if np.isfinite(v) else ("nan" if np.isnan(v) else ("inf" if v > 0 else "-inf"))
+
+
+def json_floats(values: list[Any]) -> np.ndarray:
+    """The inverse of the vectors' encoding: numbers, None (NaN) and "nan"/"inf"/"-inf"."""
+    return np.array([np.nan if v is None else float(v) for v in values])
+
+
 def _floats(v: Any) -> str:
     return ", ".join(float_literal(float(x)) for x in np.asarray(v, float).ravel())
 
@@ -96,11 +109,45 @@ class Component:
     divisions_per_step: int
 
 
-def test_vectors(law: OnboardLaw, design: Design, n: int = 64, seed: int = 0) -> dict[str, Any]:
+#: the test vectors' frames (case index) whose relative angles are not a measurement: no
+#: fresh frame, a NaN, an angle beyond pi, an infinite one
+SWING_BAD_FRAMES = {"not_valid": (16, 17, 40), "nan": (30,), "out_of_range": (45,), "inf": (52,)}
+
+
+def swing_angles(n: int, Ts: float, gait_frequency: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """(angles (n, 3) [rad], valid (n,)) of the test vectors: Aerobat's relative roll, pitch,
+    yaw as in a hover (a swing of a few mrad at 2 Hz, the wingbeat's pitching of 0.15 rad at
+    the gait frequency, the markers' 3.5 mrad of noise) with the bad frames of
+    :data:`SWING_BAD_FRAMES`."""
+    t = np.arange(n) * Ts
+    wg = 2 * np.pi * gait_frequency
+    ang = np.column_stack(
+        [
+            0.004 * np.sin(2 * np.pi * 2.03 * t),
+            -0.036 + 0.15 * np.sin(wg * t) + 0.01 * np.sin(wg / 2 * t),
+            0.002 * np.sin(2 * np.pi * 3.47 * t),
+        ]
+    ) + rng.uniform(-0.0035, 0.0035, (n, 3))
+    valid = np.ones(n)
+    bad = SWING_BAD_FRAMES
+    valid[[k for k in bad["not_valid"] if k < n]] = 0
+    for key, value in (("nan", np.nan), ("out_of_range", 4.0), ("inf", np.inf)):
+        for k in bad[key]:
+            if k < n:
+                ang[k, k % 3] = value
+    return ang, valid
+
+
+def test_vectors(law: OnboardLaw, design: Design, gait_frequency: float, n: int = 64, seed: int = 0) -> dict[str, Any]:
     """Inputs around the hover trim (and bad ones) with the double-precision outputs of the
-    onboard law: thrust(xhat, ref) -> u, then observe(xhat, u, y, valid, dt), with the
-    error integral of integrate(xhat, ref) (what aerobat_thrust writes back)."""
+    onboard law, case after case as the firmware's periods: the swing damper on the
+    reference ``ref_in`` with Aerobat's relative ``angles`` (its state carried from case to
+    case; a sequence, :func:`swing_angles`) -> ``ref``, then thrust(xhat, ref) -> u, then
+    observe(xhat, u, y, valid, dt), with the error integral of integrate(xhat, ref) (what
+    aerobat_thrust writes back). ``gait_frequency`` [Hz]: the gait's (the notches')."""
     rng = np.random.default_rng(seed)
+    damper = sw.SwingDamper.from_spec(design.spec, gait_frequency)
+    angles, swing_valid = swing_angles(n, float(design.sample_time), gait_frequency, np.random.default_rng(seed + 1))
     t = design.trim
     pose = np.array(t.q_f)[co.GUARD_IN_FREE]
     x3 = np.array(t.x3)
@@ -114,7 +161,13 @@ def test_vectors(law: OnboardLaw, design: Design, n: int = 64, seed: int = 0) ->
         xh[block("x2")] += rng.normal(0, 0.2, NG)
         xh[block("x3").start : block("xbar3").stop] += rng.normal(0, 0.05, 2 * NG)  # x3 and xbar3
         xh[block("xint")] += rng.normal(0, 0.01, NG) * [co.guard_is_position(k) for k in range(NG)]
-        ref = np.concatenate([pose + rng.normal(0, 0.02, NG), np.zeros(2 * NG)])
+        ref_in = np.concatenate([pose + rng.normal(0, 0.02, NG), rng.normal(0, 0.1, 2 * NG)])
+        ref = ref_in.copy()
+        if damper is None:
+            swing_status = sw.input_status(angles[k], bool(swing_valid[k])) | sw.STATUS_OFF
+        else:
+            damper.add_to(ref, angles[k], bool(swing_valid[k]))
+            swing_status = damper.status
         y = xh[block("x1")] + rng.normal(0, 0.003, NG)
         valid = np.ones(NG)
         dt = Ts
@@ -130,6 +183,10 @@ def test_vectors(law: OnboardLaw, design: Design, n: int = 64, seed: int = 0) ->
         cases.append(
             {
                 "xhat": xh.tolist(),
+                "angles": [_json_float(v) for v in angles[k]],
+                "swing_valid": int(swing_valid[k]),
+                "ref_in": ref_in.tolist(),
+                "swing_status": int(swing_status),
                 "ref": ref.tolist(),
                 "y": [None if not np.isfinite(v) else float(v) for v in y],
                 "valid_mask": int(sum(1 << i for i in range(NG) if valid[i])),
@@ -146,12 +203,16 @@ def test_vectors(law: OnboardLaw, design: Design, n: int = 64, seed: int = 0) ->
 def _vectors_header(vec: dict[str, Any], bnr: str, nu: int) -> str:
     cases = vec["cases"]
 
+    def lit(v: float) -> str:
+        if np.isnan(v):
+            return "NAN"
+        return float_literal(v) if np.isfinite(v) else ("INFINITY" if v > 0 else "-INFINITY")
+
+    def uints(key: str) -> str:
+        return ", ".join(f"{int(c[key])}u" for c in cases)
+
     def arr(key: str) -> str:
-        rows = []
-        for c in cases:
-            vals = [np.nan if v is None else v for v in c[key]]
-            rows.append("{" + ", ".join("NAN" if not np.isfinite(v) else float_literal(v) for v in vals) + "}")
-        return ",\n    ".join(rows)
+        return ",\n    ".join("{" + ", ".join(lit(v) for v in json_floats(c[key])) + "}" for c in cases)
 
     n = len(cases)
     return (
@@ -160,6 +221,10 @@ def _vectors_header(vec: dict[str, Any], bnr: str, nu: int) -> str:
         + f"#define AEROBAT_TV_N {n}\n"
         + f"static const float TV_XHAT[{n}][{NX}] = {{\n    {arr('xhat')}}};\n"
         + f"static const float TV_REF[{n}][{3 * NG}] = {{\n    {arr('ref')}}};\n"
+        + f"static const float TV_REF_IN[{n}][{3 * NG}] = {{\n    {arr('ref_in')}}};\n"
+        + f"static const float TV_ANGLES[{n}][3] = {{\n    {arr('angles')}}};\n"
+        + f"static const uint32_t TV_SWING_VALID[{n}] = {{{uints('swing_valid')}}};\n"
+        + f"static const uint32_t TV_SWING_STATUS[{n}] = {{{uints('swing_status')}}};\n"
         + f"static const float TV_Y[{n}][{NG}] = {{\n    {arr('y')}}};\n"
         + f"static const uint32_t TV_VALID[{n}] = {{{', '.join(str(c['valid_mask']) + 'u' for c in cases)}}};\n"
         + f"static const float TV_DT[{n}] = {{{', '.join(float_literal(c['dt']) for c in cases)}}};\n"
@@ -168,29 +233,47 @@ def _vectors_header(vec: dict[str, Any], bnr: str, nu: int) -> str:
     )
 
 
-def check_exportable(design: Design) -> None:
-    """Refuse to export a design whose spec switches the swing damper on
-    (:mod:`aerobat.design.law.swing`): the damper adds to the law's reference from
-    Aerobat's attitude relative to the guard, an input the component's API does not have,
-    so the firmware would not fly what the simulation flew. ``aerobat codegen`` calls it;
-    :func:`build_component` does not (the simulator flies the C with the damper in
-    Python, ``aerobat simulate --controller c``).
+def swing_parameters(design: Design, gait_frequency: float) -> dict[str, Any]:
+    """The swing damper as the component holds it (manifest.json's ``swing``): whether it
+    is on, its gains [1/s], the rate filter's bandwidth [rad/s], the gait frequency [Hz],
+    the harmonics notched and the sections' (b, a) in double
+    (:func:`aerobat.design.law.swing.filter_coefficients`, the NumPy damper's own)."""
+    spec = design.spec
+    gains = sw.spec_gains(spec)
+    f = sw.filter_coefficients(float(spec.swing_rate_bandwidth), float(design.sample_time), float(gait_frequency))
+    return {
+        "on": any(v > 0 for v in gains.values()),
+        "gains_per_s": gains,
+        "bandwidth_rad_s": float(spec.swing_rate_bandwidth),
+        "gait_frequency_hz": float(gait_frequency),
+        "notch_harmonics": list(sw.NOTCH_HARMONICS),
+        "rate": {"b": f.rate[0].tolist(), "a": f.rate[1].tolist()},
+        "notches": [{"b": b.tolist(), "a": a.tolist()} for b, a in f.notches],
+        "ddref_indices": [2 * NG + c for c in sw.CHANNELS],
+    }
 
-    Raises
-    ------
-    ArtefactError
-        Naming the gains that are on.
-    """
-    from aerobat.design.law.swing import spec_gains
 
-    gains = spec_gains(design.spec)
-    if any(v > 0 for v in gains.values()):
-        on = ", ".join(f"{k} = {v:g}" for k, v in gains.items() if v > 0)
-        raise ArtefactError(
-            f"design spec {on}: the swing damper is not in the generated C (it needs Aerobat's attitude relative "
-            "to the guard as a firmware input, which the component's API does not have yet); export a design "
-            "with the swing_damping gains 0, or fly the damper in the simulator only (docs/design.md, 'Swing damper')"
-        )
+def _swing_values(swing: dict[str, Any]) -> dict[str, str]:
+    """The placeholders of aerobat_swing.h.in and .c.in: the coefficients as float literals."""
+    gains = list(swing["gains_per_s"].values())
+    roll, pitch, yaw = swing["ddref_indices"]
+    return {
+        "SWING_ON": "1" if swing["on"] else "0",
+        "SWING_NOTCHES": str(len(swing["notches"])),
+        "SWING_GAIN_ROLL": float_literal(gains[0]),
+        "SWING_GAIN_PITCH": float_literal(gains[1]),
+        "SWING_GAIN_YAW": float_literal(gains[2]),
+        "SWING_BANDWIDTH": float_literal(swing["bandwidth_rad_s"]),
+        "SWING_GAIT_HZ": float_literal(swing["gait_frequency_hz"]),
+        "SWING_DDREF_ROLL": str(roll),
+        "SWING_DDREF_PITCH": str(pitch),
+        "SWING_DDREF_YAW": str(yaw),
+        "SWING_RATE_B": _floats(swing["rate"]["b"]),
+        "SWING_RATE_A": _floats(swing["rate"]["a"][1:]),
+        "SWING_NOTCH_B": ", ".join("{" + _floats(n["b"]) + "}" for n in swing["notches"]),
+        "SWING_NOTCH_A": ", ".join("{" + _floats(n["a"][1:]) + "}" for n in swing["notches"]),
+        "SWING_ANGLE_MAX": float_literal(sw.ANGLE_MAX),
+    }
 
 
 def build_component(
@@ -272,12 +355,22 @@ def build_component(
         "F_MIN": _floats(p.f_min),
         "F_MAX": _floats(p.f_max),
     }
+    gait_frequency = float(model.config.gait.frequency)
+    swing = swing_parameters(design, gait_frequency)
+    vals.update(_swing_values(swing))
+    vals["SWING_STATE"] = (
+        "on: " + ", ".join(f"{k.removeprefix('swing_damping_')} {v:g} 1/s" for k, v in swing["gains_per_s"].items())
+        if swing["on"]
+        else "off in this component: every gain 0"
+    )
     if any(w["sz_iw"] for w in work.values()):
         raise ValueError("the generated functions need an integer work vector: extend the template")
-    vec = test_vectors(law, design)
+    vec = test_vectors(law, design, gait_frequency)
     files = {
         "include/aerobat_guard.h": _fill(_template("aerobat_guard.h.in"), vals),
         "src/aerobat_guard.c": _fill(_template("aerobat_guard.c.in"), vals),
+        "include/aerobat_swing.h": _fill(_template("aerobat_swing.h.in"), vals),
+        "src/aerobat_swing.c": _fill(_template("aerobat_swing.c.in"), vals),
         "src/aerobat_gen.c": gen.source,
         "src/aerobat_gen.h": gen.header,
         "CMakeLists.txt": _fill(_template("CMakeLists.txt.in"), vals),
@@ -308,6 +401,7 @@ def build_component(
         "nx": NX,
         "nu": p.W.shape[1],
         "sample_time": p.Ts,
+        "swing": swing,
     }
     # the resource table: counted here, measured on the targets by `aerobat codegen` (report.py)
     table = report.rows(report.counted(manifest), None, "not measured: component built without `aerobat codegen`")

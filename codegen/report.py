@@ -4,17 +4,18 @@ controller, measured where it can be and never guessed (docs/codegen.md, "Cost")
 Rows (each with its unit and how it was obtained; ``value`` None with "not measured:
 <tool> missing" when a tool is absent):
 
-- instructions per entry point (``aerobat_thrust``, ``aerobat_step``, the period = both)
-  on the emulated Cortex-M4F (qemu ``-M mps2-an386 -icount``, codegen/targets.py): typical
+- instructions per entry point (``aerobat_swing``, ``aerobat_thrust``, ``aerobat_step``,
+  the period = the three) on the emulated Cortex-M4F (qemu ``-M mps2-an386 -icount``, codegen/targets.py): typical
   = the median over the test vectors, worst = the largest over the test vectors and
   :data:`FUZZ_STEPS` fuzz steps (random, NaN/Inf and saturating inputs: the harness's fuzz
   mode);
 - divisions and square roots per period, counted from the generated code;
 - the ESP32 estimate, :func:`esp32_cycles`: M4 instructions + :data:`DIV_CYCLES` per
   division + :data:`SQRT_CYCLES` per square root, at :data:`CLOCK_HZ`;
-- .text/.data/.bss of the component's objects, Cortex-M4F and Xtensa lx106 at -Os;
-- RAM: the state struct and the work arrays (on the stack); the largest stack frame
-  (-fstack-usage).
+- .text/.data/.bss of the component's objects, Cortex-M4F and Xtensa lx106 at -Os, and
+  of the swing damper's object alone;
+- RAM: the state structs (``aerobat_state_t``, ``aerobat_swing_t``) and the work arrays
+  (on the stack); the largest stack frame and ``aerobat_swing``'s (-fstack-usage).
 
 :data:`TARGETS` are the budget's limits (benchmarks/codegen.py prints them with PASS/FAIL).
 """
@@ -29,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from aerobat.codegen import targets as T
-from aerobat.codegen.sil import c_state
+from aerobat.codegen.sil import c_state, c_swing_state
 
 #: cycles of one float division on the ESP32's LX6 (software; one instruction counted on the M4)
 DIV_CYCLES = 169
@@ -39,9 +40,11 @@ SQRT_CYCLES = 150
 CLOCK_HZ = 240e6
 #: fuzz steps measured on qemu for the worst case (about 0.7 s of emulation)
 FUZZ_STEPS = 5000
+#: the swing damper's source (its object's size has a row of its own)
+SWING_SOURCE = "src/aerobat_swing.c"
 #: the README's table sits between these markers (re-written by :func:`update_component`)
 BEGIN, END = "<!-- resources -->", "<!-- /resources -->"
-ENTRIES = ("aerobat_thrust", "aerobat_step", "period")
+ENTRIES = ("aerobat_swing", "aerobat_thrust", "aerobat_step", "period")
 #: key -> the largest value that meets the budget (docs/design.md, "Performance budget";
 #: RAM and stack: the values of the law before the report, which must not grow)
 TARGETS: dict[str, float] = {
@@ -72,18 +75,21 @@ class Row:
 @dataclass(frozen=True)
 class Counted:
     """What the generated code alone gives: per period divisions and square roots; bytes
-    of the state struct and of the work arrays of each entry point."""
+    of the state structs (the law's, the swing damper's) and of the work arrays of each
+    entry point."""
 
     divisions: int
     square_roots: int
     state_bytes: int
     work_thrust_bytes: int
     work_step_bytes: int
+    swing_state_bytes: int
 
 
 def counted(manifest: dict[str, Any]) -> Counted:
     """:class:`Counted` from the component's manifest (its operation counts, work sizes,
-    nx and nu); floats and the status word are 4 bytes on every target."""
+    nx, nu and the swing damper's notches); floats and the status words are 4 bytes on
+    every target. The swing damper divides nowhere (its coefficients are constants)."""
     work = manifest["work"]
     thrust = max(v["sz_w"] for k, v in work.items() if k.startswith("aerobat_gen_thrust"))
     state = ctypes.sizeof(c_state(manifest["nx"], manifest["nu"]))
@@ -93,6 +99,7 @@ def counted(manifest: dict[str, Any]) -> Counted:
         state,
         4 * thrust,
         4 * work["aerobat_gen_observe"]["sz_w"],
+        ctypes.sizeof(c_swing_state(len(manifest["swing"]["notches"]))),
     )
 
 
@@ -141,10 +148,11 @@ def esp32_cycles(instructions: float, c: Counted) -> float:
 
 def _instruction_rows(m: T.Counts | str, fuzz_steps: int) -> list[Row]:
     rows = []
+    n_counted = len(T.COUNTED)
     for i, entry in enumerate(ENTRIES):
 
-        def of(pairs: list[tuple[int, int]], i: int = i) -> list[int]:
-            return [p[i] if i < 2 else p[0] + p[1] for p in pairs]
+        def of(triples: list[tuple[int, int, int]], i: int = i) -> list[int]:
+            return [p[i] if i < n_counted else sum(p) for p in triples]
 
         if isinstance(m, str):
             typ = worst = None
@@ -156,7 +164,7 @@ def _instruction_rows(m: T.Counts | str, fuzz_steps: int) -> list[Row]:
             fz_med, fz_max = (f"{statistics.median(fz):g}", f"{max(fz)}") if fz else ("-", "-")
             src_t = f"median of {len(vec)} test vectors ({qemu}; fuzz median {fz_med})"
             src_w = f"max over {len(vec)} test vectors ({max(vec)}) and {len(fz)} fuzz steps ({fz_max}) ({qemu})"
-        label = f"{entry} ({'thrust + step' if entry == 'period' else 'per call'})"
+        label = f"{entry} ({'swing + thrust + step' if entry == 'period' else 'per call'})"
         rows.append(
             Row(
                 f"instructions.{entry.removeprefix('aerobat_')}.typical",
@@ -206,8 +214,13 @@ def _object_rows(objects: dict[str, T.ObjectReport | str]) -> list[Row]:
             what = ".text + .rodata" if sec == "text" else f".{sec}"
             rows.append(Row(f"{sec}.{target}", f"{what}, {target}", v, "B", src))
     for target, rep in objects.items():
+        v = None if isinstance(rep, str) else float(rep.text_by_source[SWING_SOURCE])
+        src = rep if isinstance(rep, str) else f"{names[target]}, size -A of {SWING_SOURCE}'s object"
+        rows.append(Row(f"text.swing.{target}", f".text + .rodata of the swing damper, {target}", v, "B", src))
+    for target, rep in objects.items():
         if isinstance(rep, str):
             rows.append(Row(f"stack.{target}", f"largest stack frame, {target}", None, "B", rep))
+            rows.append(Row(f"stack.swing.{target}", f"stack frame of aerobat_swing, {target}", None, "B", rep))
         else:
             fn, n = max(rep.stack.items(), key=lambda kv: kv[1])
             rows.append(
@@ -217,6 +230,17 @@ def _object_rows(objects: dict[str, T.ObjectReport | str]) -> list[Row]:
                     float(n),
                     "B",
                     f"{fn} (-fstack-usage, {names[target]})",
+                )
+            )
+            # aerobat_swing calls only its static helpers, which gcc inlines at -Os (their own frames counted if not)
+            own = [v for k, v in rep.stack.items() if k in ("aerobat_swing", "section", "section_start")]
+            rows.append(
+                Row(
+                    f"stack.swing.{target}",
+                    f"stack frame of aerobat_swing, {target}",
+                    float(sum(own)),
+                    "B",
+                    f"aerobat_swing and its helpers not inlined (-fstack-usage, {names[target]})",
                 )
             )
     return rows
@@ -235,6 +259,13 @@ def rows(c: Counted, m: Measured | None, reason: str = "not measured: not reques
         *_esp32_rows(instr, c),
         *_object_rows(m.objects),
         Row("ram.state", "RAM: state struct aerobat_state_t", float(c.state_bytes), "B", "the caller's, sizeof"),
+        Row(
+            "ram.swing_state",
+            "RAM: state struct aerobat_swing_t",
+            float(c.swing_state_bytes),
+            "B",
+            "the caller's, sizeof",
+        ),
         Row(
             "ram.work_thrust",
             "RAM: work array of aerobat_thrust",

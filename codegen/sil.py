@@ -4,7 +4,10 @@ through ctypes, with the same ``tick`` as the simulation's Python controller.
 The library is built with the strict flags of the firmware checks (C99, every warning an
 error, no double promotion) plus ``-fPIC -shared``; the state struct mirrors
 ``aerobat_state_t`` of ``include/aerobat_guard.h``, sized from the component's
-``manifest.json`` (its ``nx`` estimate entries and ``nu`` thrusters).
+``manifest.json`` (its ``nx`` estimate entries and ``nu`` thrusters), and
+``aerobat_swing_t`` of ``include/aerobat_swing.h`` (its number of notches). The swing
+damper of the component (:class:`CSwing`, ``aerobat_swing``) is the controller's
+``damper`` when its gains are on: the simulator then runs it in front of ``tick``.
 """
 
 from __future__ import annotations
@@ -21,11 +24,12 @@ import numpy as np
 
 from aerobat.design.artefacts import Design
 from aerobat.design.law import NG, OnboardLaw
+from aerobat.design.law.swing import CHANNELS
 from aerobat.errors import AerobatError, ArtefactError
 from aerobat.symbolic.model import Model
 
 STRICT = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-Wfloat-conversion", "-Wshadow")
-SOURCES = ("src/aerobat_gen.c", "src/aerobat_guard.c")
+SOURCES = ("src/aerobat_gen.c", "src/aerobat_guard.c", "src/aerobat_swing.c")
 
 
 class FirmwareBuildError(AerobatError):
@@ -65,6 +69,19 @@ def c_state(nx: int, nu: int) -> type[ctypes.Structure]:
     return type(f"CState_{nx}_{nu}", (ctypes.Structure,), {"_fields_": fields})
 
 
+@functools.cache
+def c_swing_state(notches: int) -> type[ctypes.Structure]:
+    """The ctypes mirror of ``aerobat_swing_t`` with ``notches`` pitch notches."""
+    if notches < 1:
+        raise ValueError(f"notches = {notches}: aerobat_swing_t has at least one notch")
+    fields = [
+        ("rate_z", (ctypes.c_float * 2) * 3),
+        ("notch_z", (ctypes.c_float * 2) * notches),
+        ("started", ctypes.c_uint32),
+    ]
+    return type(f"CSwing_{notches}", (ctypes.Structure,), {"_fields_": fields})
+
+
 def component_sizes(component: Path) -> tuple[int, int]:
     """(nx, nu) of the component in ``component``, from its ``manifest.json``."""
     path = Path(component) / "manifest.json"
@@ -78,8 +95,62 @@ def component_sizes(component: Path) -> tuple[int, int]:
     return nx, nu
 
 
+def component_swing(component: Path) -> dict:
+    """The swing damper of the component in ``component`` (``manifest.json``'s ``swing``)."""
+    path = Path(component) / "manifest.json"
+    try:
+        swing = json.loads(path.read_text())["swing"]
+        swing["gains_per_s"], swing["notches"], swing["on"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ArtefactError(f"{path}: no swing damper ({e}): write the component with `aerobat codegen`") from None
+    return swing
+
+
+class CSwing:
+    """The component's swing damper (``aerobat_swing``) with its own state, called like
+    :class:`aerobat.design.law.swing.SwingDamper`: ``reset`` (``aerobat_swing_init``),
+    ``add_to(ref, angles, valid)``; ``gains`` [1/s] as compiled in, ``status`` the last
+    call's bits."""
+
+    def __init__(self, lib: ctypes.CDLL, notches: int, gains: np.ndarray) -> None:
+        self.lib, self.gains = lib, np.asarray(gains, float)
+        self.State = c_swing_state(notches)
+        fp = ctypes.POINTER(ctypes.c_float)
+        lib.aerobat_swing_init.argtypes = [ctypes.POINTER(self.State)]
+        lib.aerobat_swing_init.restype = None
+        lib.aerobat_swing.argtypes = [ctypes.POINTER(self.State), fp, ctypes.c_uint32, fp]
+        lib.aerobat_swing.restype = ctypes.c_uint32
+        self._angles, self._ref = np.zeros(3, np.float32), np.zeros(3 * NG, np.float32)
+        self._angles_p, self._ref_p = self._angles.ctypes.data_as(fp), self._ref.ctypes.data_as(fp)
+        self.status = 0
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = self.State()
+        self._state_p = ctypes.byref(self.state)
+        self.lib.aerobat_swing_init(self._state_p)
+
+    def swing(self, angles: np.ndarray, valid: bool, ref: np.ndarray) -> tuple[np.ndarray, int]:
+        """(ref after aerobat_swing, as float, and its status bits) for ``ref`` (18) and
+        the relative roll, pitch, yaw ``angles`` [rad]."""
+        self._angles[:] = angles
+        self._ref[:] = ref
+        self.status = int(self.lib.aerobat_swing(self._state_p, self._angles_p, 1 if valid else 0, self._ref_p))
+        return self._ref.astype(float), self.status
+
+    def add_to(self, ref: np.ndarray, angles: np.ndarray, valid: bool = True) -> np.ndarray:
+        """As SwingDamper.add_to: ``ref`` (in place) gets what the C added to its float copy
+        (the other entries keep their double values); returns the accelerations [rad/s^2]."""
+        before = np.asarray(ref, float).astype(np.float32)
+        out, _ = self.swing(angles, valid, ref)
+        acc = out - before.astype(float)
+        ref += acc
+        return acc[[2 * NG + c for c in CHANNELS]]
+
+
 class CController:
-    """The compiled component as a simulation controller (``tick``) and for test vectors."""
+    """The compiled component as a simulation controller (``tick``, and its swing damper
+    ``damper``: None when the component's gains are all 0) and for test vectors."""
 
     _BITS = 1 << np.arange(NG)  # valid flags -> the C API's measurement mask
 
@@ -98,6 +169,10 @@ class CController:
         self._ref, self._y = np.zeros(3 * NG, np.float32), np.zeros(NG, np.float32)
         self._f = np.zeros(self.nu, np.float32)
         self._ref_p, self._y_p, self._f_p = (a.ctypes.data_as(fp) for a in (self._ref, self._y, self._f))
+        swing = component_swing(Path(component))
+        gains = np.array(list(swing["gains_per_s"].values()), float)
+        self.swing_damper = CSwing(self.lib, len(swing["notches"]), gains)
+        self.damper: CSwing | None = self.swing_damper if swing["on"] else None
         self.reset()
 
     @classmethod
@@ -111,13 +186,19 @@ class CController:
             return cls(Path(tmp))
 
     def reset(self) -> None:
-        """A fresh (zeroed) state, as after construction: the next run starts clean."""
+        """A fresh (zeroed) state, as after construction, and the swing damper at rest:
+        the next run starts clean."""
+        self.swing_damper.reset()
         self.state = self.State()
         self._state_p = ctypes.byref(self.state)
         self._xhat = np.ctypeslib.as_array(self.state.xhat)
 
     def __del__(self) -> None:
         shutil.rmtree(getattr(self, "_dir", ""), ignore_errors=True)
+
+    def swing(self, angles: np.ndarray, valid: bool, ref: np.ndarray) -> tuple[np.ndarray, int]:
+        """``aerobat_swing`` on a copy of ``ref``: (the reference after it, its status bits)."""
+        return self.swing_damper.swing(angles, valid, ref)
 
     def thrust(self, ref: np.ndarray) -> tuple[np.ndarray, int]:
         self._ref[:] = ref

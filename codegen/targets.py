@@ -97,6 +97,7 @@ class ObjectReport:
     data: int
     bss: int
     stack: dict[str, int]
+    text_by_source: dict[str, int]  # source file (as in SOURCES) -> its object's .text + .rodata [B]
 
 
 def _sizes(size_tool: str, objects: list[Path]) -> tuple[int, int, int]:
@@ -154,7 +155,8 @@ def compile_objects(component: Path, build: Path, target: str) -> ObjectReport:
         sus.append(obj.with_suffix(".su"))
     undefined = sorted({ln.split()[-1] for o in objects for ln in _run([nm, "-u", str(o)]).stdout.splitlines() if ln})
     text, data, bss = _sizes(size, objects)
-    return ObjectReport(target, objects, undefined, text, data, bss, _stack(sus))
+    by_source = {src: _sizes(size, [o])[0] for src, o in zip(SOURCES, objects, strict=True)}
+    return ObjectReport(target, objects, undefined, text, data, bss, _stack(sus), by_source)
 
 
 def build_arm_harness(component: Path, out: Path, fuzz: int = 0, icount: bool = False, strict: bool = True) -> Path:
@@ -174,38 +176,42 @@ def build_arm_harness(component: Path, out: Path, fuzz: int = 0, icount: bool = 
     return out
 
 
+#: the entry points counted per period, in the order of :class:`Counts`' tuples
+COUNTED = ("swing", "thrust", "step")
+
+
 @dataclass(frozen=True)
 class Counts:
     """Instructions per call on the emulated Cortex-M4F, the measuring overhead removed:
     one entry per counted period of the harness (``vectors``: the test vectors, in order;
-    ``fuzz``: the fuzz steps), each (thrust, step)."""
+    ``fuzz``: the fuzz steps), each (swing, thrust, step) (:data:`COUNTED`)."""
 
-    vectors: list[tuple[int, int]]
-    fuzz: list[tuple[int, int]]
+    vectors: list[tuple[int, int, int]]
+    fuzz: list[tuple[int, int, int]]
 
 
-_ICOUNT = re.compile(r"^icount (vector|fuzz) \d+ thrust (\d+) step (\d+)$", re.MULTILINE)
+_ICOUNT = re.compile(r"^icount (vector|fuzz) \d+ swing (\d+) thrust (\d+) step (\d+)$", re.MULTILINE)
 
 
 def icounts(stdout: str) -> Counts:
-    """The harness's 'icount empty E' and 'icount vector|fuzz N thrust T step S' lines
-    (test_main.c built with ``icount=True``) as :class:`Counts`."""
+    """The harness's 'icount empty E' and 'icount vector|fuzz N swing W thrust T step S'
+    lines (test_main.c built with ``icount=True``) as :class:`Counts`."""
     m = re.search(r"^icount empty (\d+)$", stdout, re.MULTILINE)
     if not m:
         raise FirmwareBuildError(f"no 'icount empty' line in the harness output:\n{stdout[-500:]}")
     e = int(m.group(1))
-    got: dict[str, list[tuple[int, int]]] = {"vector": [], "fuzz": []}
-    for kind, t, s in _ICOUNT.findall(stdout):
-        got[kind].append((int(t) - e, int(s) - e))
+    got: dict[str, list[tuple[int, int, int]]] = {"vector": [], "fuzz": []}
+    for kind, w, t, s in _ICOUNT.findall(stdout):
+        got[kind].append((int(w) - e, int(t) - e, int(s) - e))
     if not got["vector"]:
         raise FirmwareBuildError(f"no 'icount vector' line in the harness output:\n{stdout[-500:]}")
     return Counts(got["vector"], got["fuzz"])
 
 
 def icount(stdout: str) -> dict[str, int]:
-    """Instructions of the first test vector's thrust and step and their sum (the period)."""
-    t, s = icounts(stdout).vectors[0]
-    return {"thrust": t, "step": s, "total": t + s}
+    """Instructions of the first test vector's swing, thrust and step and their sum (the period)."""
+    w, t, s = icounts(stdout).vectors[0]
+    return {"swing": w, "thrust": t, "step": s, "total": w + t + s}
 
 
 def run_qemu(elf: Path, icount: bool = False, timeout: float = 120) -> tuple[int, str]:
@@ -219,6 +225,17 @@ def run_qemu(elf: Path, icount: bool = False, timeout: float = 120) -> tuple[int
     cmd += ["-kernel", str(elf)]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
     return r.returncode, r.stdout
+
+
+def parse_swing(stdout: str) -> list[tuple[list[float], int]]:
+    """Per case: (r'' of the guard's roll, pitch, yaw after aerobat_swing, its status) from
+    the harness's 'swing k a b c status' lines."""
+    out = []
+    for line in stdout.splitlines():
+        if line.startswith("swing "):
+            parts = line.split()
+            out.append(([float(v) for v in parts[2:5]], int(parts[5])))
+    return out
 
 
 def parse_harness(stdout: str) -> list[tuple[list[float], list[float]]]:

@@ -85,3 +85,15 @@ def paper_component(paper_model: Model, paper_design: Design, tmp_path_factory: 
     folder = tmp_path_factory.mktemp("firmware")
     write_component(comp, folder)
     return comp, folder
+
+
+@pytest.fixture(scope="session")
+def separated() -> tuple[Model, Design]:
+    """(model, design) of the preset whose hang is unstable, ``paper-separated``, with the
+    default spec (the swing damper off); tests/verify/test_swing.py and
+    tests/codegen/test_swing_c.py switch the damper on in copies."""
+    from aerobat.design.pipeline import DesignSpec, run_bounds, run_design
+
+    model = derive(load_config("paper-separated"))
+    spec = DesignSpec()
+    return model, run_design(run_bounds(model, spec), spec)

@@ -20,6 +20,8 @@ from pathlib import Path
 GOLDEN_FILES = (
     "include/aerobat_guard.h",
     "src/aerobat_guard.c",
+    "include/aerobat_swing.h",
+    "src/aerobat_swing.c",
     "src/aerobat_gen.c",
     "src/aerobat_gen.h",
     "CMakeLists.txt",

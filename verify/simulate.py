@@ -12,16 +12,21 @@ Loop, once per control period T_s (what the firmware does):
 
 1. the sensors deliver y_k (motion-capture position, latest frame after its latency;
    IMU attitude) and a validity flag per channel (:mod:`aerobat.verify.scenario`);
-2. u_k = thrust(xhat_k, ref_k) (the onboard law, :mod:`aerobat.design.law`; with the
-   design's swing damper on, ref_k's roll and yaw r'' carry its accelerations,
-   :mod:`aerobat.design.law.swing`);
+2. with the design's swing damper on, the controller's damper adds its accelerations to
+   ref_k's roll, pitch and yaw r'' from Aerobat's measured relative angles
+   (:mod:`aerobat.design.law.swing`: the NumPy damper with the Python law, the generated
+   ``aerobat_swing`` with the generated C); u_k = thrust(xhat_k, ref_k) (the onboard law,
+   :mod:`aerobat.design.law`);
 3. the plant runs T_s with u_k held;
 4. xhat_{k+1} = observe(xhat_k, u_k, y_k, valid_k, T_s).
 
 The controller is the onboard law evaluated through CasADi (``controller="python"``) or
-any object with the same ``thrust`` and ``observe`` calls (the generated C through ctypes,
-:mod:`aerobat.codegen.sil`). The estimate starts at the first measurement with zero
-rates and the trim's disturbance x_3* (the firmware's init does the same).
+any object with the same ``tick`` (the generated C through ctypes,
+:mod:`aerobat.codegen.sil`); its ``damper`` (None: off) is the swing damper that flies
+with it, so the reference the law gets comes from one code path whichever controller
+flies. The reference as given to the law, after the damper, is the result's ``ref_law``.
+The estimate starts at the first measurement with zero rates and the trim's disturbance
+x_3* (the firmware's init does the same).
 
 The true generalized disturbance x_3(t) along the trajectory (for the estimation figure
 and the certificate check) comes from the guard rows of the full plant
@@ -62,9 +67,23 @@ class SimulationError(AerobatError):
     """The simulation failed (non-finite state, bad inputs)."""
 
 
+class Damper(Protocol):
+    """A swing damper (:class:`aerobat.design.law.swing.SwingDamper`, the C's
+    :class:`aerobat.codegen.sil.CSwing`): at rest after ``reset``; ``add_to`` adds its
+    accelerations to a reference's r'' in place; ``gains`` [1/s], roll, pitch, yaw."""
+
+    gains: np.ndarray
+
+    def reset(self) -> None: ...
+
+    def add_to(self, ref: np.ndarray, angles: np.ndarray, valid: bool = True) -> np.ndarray: ...
+
+
 class Controller(Protocol):
     """One control period: thrust from the current estimate, then the observer update
-    with that thrust (the onboard law's ``tick``). Returns (u, xhat_next, status)."""
+    with that thrust (the onboard law's ``tick``). Returns (u, xhat_next, status). A
+    controller may have a ``damper`` (:class:`Damper` or None), which :func:`run` calls
+    before ``tick``."""
 
     def tick(
         self, xhat: np.ndarray, ref: np.ndarray, y: np.ndarray, valid: np.ndarray, dt: float
@@ -73,10 +92,12 @@ class Controller(Protocol):
 
 @dataclass
 class PythonController:
-    """The onboard law through its (compiled) CasADi ``tick``."""
+    """The onboard law through its (compiled) CasADi ``tick``, with the NumPy swing damper
+    of the design (``damper``, None when its gains are 0)."""
 
     law: OnboardLaw
     compiled: dict[str, ca.Function] = field(default_factory=dict)
+    damper: SwingDamper | None = None
 
     def __post_init__(self) -> None:
         self._tick = FastCall(self.compiled.get("aerobat_tick", self.law.tick))
@@ -182,8 +203,10 @@ class Simulator:
         )
 
     def python_controller(self) -> PythonController:
-        """The onboard law through CasADi, with the compiled ``tick`` of :meth:`build`."""
-        return PythonController(self.law, self.compiled)
+        """The onboard law through CasADi, with the compiled ``tick`` of :meth:`build` and
+        the design's swing damper in NumPy (None when its gains are 0)."""
+        damper = SwingDamper.from_spec(self.design.spec, self.model.config.gait.frequency)
+        return PythonController(self.law, self.compiled, damper)
 
     def run(
         self,
@@ -245,6 +268,7 @@ class SimResult:
     timing: dict[str, float]
     f_min: np.ndarray
     f_max: np.ndarray
+    ref_law: np.ndarray  # (N, 18) r, r', r'' as given to the law's thrust (after the swing damper)
 
 
 def reference(scenario: Scenario, trim: HoverTrim, t: np.ndarray) -> np.ndarray:
@@ -343,7 +367,8 @@ def run(
     WIND = np.tile(np.asarray(cfg.aero.wind, float), (n, 1))
     if scenario.gust:
         WIND[tt >= scenario.gust.time] = scenario.gust.wind
-    R18 = np.hstack([ref, np.zeros((n, 2 * NG))])  # r, r' = 0, r'' = 0 (steps)
+    # r, r' = 0, r'' = 0 (steps); the swing damper adds to r'' in place: the reference the law got
+    R18 = np.hstack([ref, np.zeros((n, 2 * NG))])
     sensors = Sensors(scenario, Ts, n)
     X1, X2 = np.empty((n, NG)), np.empty((n, NG))
     g2 = np.array([nf + i for i in G_IDX])
@@ -354,7 +379,7 @@ def run(
     step = FastCall(sim.step)
     p = (perturbation or Perturbation()).vector(len(cfg.thrusters), len(cfg.bands), sim.physical)
     forcing = np.asarray(scenario.forcing.vector() if scenario.forcing else NO_FORCING, float)
-    damper = SwingDamper.from_spec(sim.design.spec, cfg.gait.frequency)  # None: the law without it (the default)
+    damper = _damper_of(controller, sim.design)  # None: the law without it (the default)
     swing_cols = [co.FREE.index(co.INDEX[name]) for name in SWING_MEASURED]
     SW = np.zeros((n, len(swing_cols)))  # Aerobat's true relative roll, pitch, yaw (its markers)
     for k in range(n):
@@ -370,7 +395,6 @@ def run(
         XH[k] = xhat
         ref_k = R18[k]
         if damper is not None:  # Aerobat's swing damped through the guard's motion (design/law/swing.py)
-            ref_k = ref_k.copy()
             SW[k] = x[swing_cols]
             damper.add_to(ref_k, sensors.body_angles(k, SW[: k + 1]), bool(sensors.position_valid[k]))
         u, xhat, ST[k] = controller.tick(xhat, ref_k, y, valid, Ts)
@@ -417,4 +441,25 @@ def run(
         timing,
         np.array([t.f_min for t in cfg.thrusters]),
         np.array([t.f_max for t in cfg.thrusters]),
+        R18,
     )
+
+
+def _damper_of(controller: Controller, design: Design) -> Damper | None:
+    """The controller's swing damper, at rest, checked against the design's gains: a
+    controller without one flies a design with the damper on only if it says so
+    (``damper`` None) and its gains are 0."""
+    from aerobat.design.law.swing import spec_gains
+
+    damper: Damper | None = getattr(controller, "damper", None)
+    want = np.array(list(spec_gains(design.spec).values()))
+    have = np.zeros(3) if damper is None else np.asarray(damper.gains, float)
+    if not np.allclose(have, want, rtol=1e-6, atol=0.0):
+        raise SimulationError(
+            f"the controller's swing damper has gains {have.tolist()} 1/s, the design's spec {want.tolist()} "
+            "(swing_damping_roll, _pitch, _yaw): fly the design with its own controller (a component generated "
+            "from this design)"
+        )
+    if damper is not None:
+        damper.reset()
+    return damper

@@ -243,11 +243,9 @@ def _codegen(
 
 
 def _cmd_codegen(args: argparse.Namespace) -> int:
-    from aerobat.codegen.esp_idf import check_exportable
     from aerobat.symbolic.model import load_model
 
     design = _load_design(args.design)
-    check_exportable(design)  # before the model is loaded: nothing is written
     _codegen(load_model(args.model), design, args.target, args.out, measure=not args.no_measure)
     return EXIT_OK
 

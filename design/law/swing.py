@@ -32,10 +32,16 @@ attitude loop takes as feedforward (:mod:`aerobat.design.law.thrust`). While no 
 arrives (the motion capture's position channels invalid) the damper adds nothing, and it
 restarts at rest on the next frame.
 
-A prototype in NumPy run by the simulator (:func:`aerobat.verify.simulate.run`), in the
-reference path (so it also flies with the generated C); the code generator does not export
-it, and ``aerobat codegen`` refuses a design with a gain on
-(:func:`aerobat.codegen.esp_idf.check_exportable`).
+A NaN, infinite or out-of-range angle (beyond :data:`ANGLE_MAX`, pi) is taken as no fresh
+frame; :attr:`SwingDamper.status` says which (the ``STATUS_*`` bits).
+
+The filters' coefficients come from one place, :func:`filter_coefficients` (in double):
+:class:`SwingDamper` runs them in NumPy with the Python law, and the code generator writes
+them as float literals into the component's ``aerobat_swing.c``
+(:mod:`aerobat.codegen.esp_idf`), whose ``aerobat_swing`` the firmware calls on the
+reference before ``aerobat_thrust``. The simulator runs the damper of the controller that
+flies (:func:`aerobat.verify.simulate.run`): this one with the Python law, the generated C's
+with the generated law (:class:`aerobat.codegen.sil.CSwing`).
 """
 
 from __future__ import annotations
@@ -59,11 +65,28 @@ CHANNELS = tuple(co.GUARD_NAMES.index(f"guard_{a}") for a in ("roll", "pitch", "
 GAIN_FIELDS = ("swing_damping_roll", "swing_damping_pitch", "swing_damping_yaw")
 #: the Aerobat coordinates it measures (relative to the mount): roll, pitch, yaw
 MEASURED = ("body_roll", "body_pitch", "body_yaw")
+#: the largest relative angle taken as a measurement [rad]: pi as a float (what the C compares with)
+ANGLE_MAX = float(np.float32(np.pi))
+#: status bits of a period (``SwingDamper.status``, the C's ``aerobat_swing``): no fresh frame
+STATUS_NOT_VALID = 1
+#: an angle NaN/Inf or beyond ANGLE_MAX: taken as not valid
+STATUS_REJECTED = 2
+#: the filters started at rest on this frame (after the start or a dropout)
+STATUS_STARTED = 4
+#: every gain 0: nothing added (the generated C's AEROBAT_SWING_ON 0)
+STATUS_OFF = 8
 
 
 def spec_gains(spec: DesignSpec) -> dict[str, float]:
     """The damper's gains in ``spec`` by field name (roll, pitch, yaw) [1/s]; all 0: off."""
     return {k: float(getattr(spec, k)) for k in GAIN_FIELDS}
+
+
+def input_status(angles: np.ndarray, valid: bool) -> int:
+    """The status bits of a frame's input alone: :data:`STATUS_NOT_VALID` without a fresh
+    frame, :data:`STATUS_REJECTED` with an angle NaN, infinite or beyond :data:`ANGLE_MAX`."""
+    bad = not bool(np.all(np.abs(np.asarray(angles, float)) <= ANGLE_MAX))  # NaN fails the comparison
+    return (0 if valid else STATUS_NOT_VALID) | (STATUS_REJECTED if bad else 0)
 
 
 def _biquad_notch(w: float, zeta: float, Ts: float) -> tuple[np.ndarray, np.ndarray]:
@@ -73,6 +96,50 @@ def _biquad_notch(w: float, zeta: float, Ts: float) -> tuple[np.ndarray, np.ndar
     b = np.array([c * c + w * w, 2 * w * w - 2 * c * c, c * c + w * w]) / a0
     a = np.array([1.0, (2 * w * w - 2 * c * c) / a0, (c * c - 2 * zeta * w * c + w * w) / a0])
     return b, a
+
+
+def _biquad_rate(w: float, zeta: float, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """(b, a) of w^2 s / (s^2 + 2 zeta w s + w^2), bilinear (no prewarping)."""
+    c = 2.0 / Ts
+    a0 = c * c + 2 * zeta * w * c + w * w
+    b = np.array([w * w * c, 0.0, -w * w * c]) / a0
+    a = np.array([1.0, (2 * w * w - 2 * c * c) / a0, (c * c - 2 * zeta * w * c + w * w) / a0])
+    return b, a
+
+
+@dataclass(frozen=True)
+class FilterCoefficients:
+    """The damper's second-order sections in double, each (b, a) with a[0] = 1 (transposed
+    direct form II): ``rate``, the band-limited derivative of every channel; ``notches``,
+    the pitch channel's, one per harmonic of ``NOTCH_HARMONICS``, in the order applied."""
+
+    rate: tuple[np.ndarray, np.ndarray]
+    notches: tuple[tuple[np.ndarray, np.ndarray], ...]
+
+
+def filter_coefficients(bandwidth: float, Ts: float, gait_frequency: float) -> FilterCoefficients:
+    """The damper's filters (module docstring) for the rate filter's bandwidth w_f [rad/s],
+    the control period T_s [s] and the gait frequency f_g [Hz]: what :class:`SwingDamper`
+    runs in double and the code generator writes into ``aerobat_swing.c`` as float.
+
+    Raises
+    ------
+    ValueError
+        ``bandwidth`` or ``Ts`` not > 0, or the highest notch not below the Nyquist
+        frequency 1 / (2 T_s).
+    """
+    f_nyquist = 0.5 / Ts if Ts > 0 else 0.0
+    top = max(NOTCH_HARMONICS) * gait_frequency
+    if not (bandwidth > 0 and Ts > 0 and 0 < top < f_nyquist):
+        raise ValueError(
+            f"bandwidth = {bandwidth!r} rad/s, Ts = {Ts!r} s, gait_frequency = {gait_frequency!r} "
+            f"Hz: need bandwidth > 0, Ts > 0 and 0 < {max(NOTCH_HARMONICS)} gait_frequency < 1 / (2 Ts)"
+        )
+    wg = 2 * np.pi * float(gait_frequency)
+    return FilterCoefficients(
+        _biquad_rate(float(bandwidth), RATE_FILTER_DAMPING, float(Ts)),
+        tuple(_biquad_notch(k * wg, NOTCH_DAMPING, float(Ts)) for k in NOTCH_HARMONICS),
+    )
 
 
 @dataclass
@@ -107,25 +174,12 @@ class SwingDamper:
     rate: _Biquad = field(init=False)
     notches: tuple[_Biquad, ...] = field(init=False)
     started: bool = field(init=False, default=False)
+    status: int = field(init=False, default=0)  # the status bits of the last add_to
 
     def __post_init__(self) -> None:
-        f_nyquist = 0.5 / self.Ts if self.Ts > 0 else 0.0
-        top = max(NOTCH_HARMONICS) * self.gait_frequency
-        if not (self.bandwidth > 0 and self.Ts > 0 and 0 < top < f_nyquist):
-            raise ValueError(
-                f"bandwidth = {self.bandwidth!r} rad/s, Ts = {self.Ts!r} s, gait_frequency = {self.gait_frequency!r} "
-                f"Hz: need bandwidth > 0, Ts > 0 and 0 < {max(NOTCH_HARMONICS)} gait_frequency < 1 / (2 Ts)"
-            )
-        w, c, zeta = float(self.bandwidth), 2.0 / float(self.Ts), RATE_FILTER_DAMPING
-        a0 = c * c + 2 * zeta * w * c + w * w
-        # bilinear transform of w^2 s / (s^2 + 2 zeta w s + w^2)
-        b = np.array([w * w * c, 0.0, -w * w * c]) / a0
-        a = np.array([1.0, (2 * w * w - 2 * c * c) / a0, (c * c - 2 * zeta * w * c + w * w) / a0])
-        self.rate = _Biquad(b, a, np.zeros((len(CHANNELS), 2)))
-        wg = 2 * np.pi * float(self.gait_frequency)
-        self.notches = tuple(
-            _Biquad(*_biquad_notch(k * wg, NOTCH_DAMPING, float(self.Ts)), np.zeros((1, 2))) for k in NOTCH_HARMONICS
-        )
+        f = filter_coefficients(self.bandwidth, self.Ts, self.gait_frequency)
+        self.rate = _Biquad(*f.rate, np.zeros((len(CHANNELS), 2)))
+        self.notches = tuple(_Biquad(b, a, np.zeros((1, 2))) for b, a in f.notches)
 
     @staticmethod
     def from_spec(spec: DesignSpec, gait_frequency: float) -> SwingDamper | None:
@@ -152,14 +206,23 @@ class SwingDamper:
         x[1] = p[0]
         return self.rate(x)
 
+    def reset(self) -> None:
+        """At rest: the next valid frame starts the filters (the C's ``aerobat_swing_init``)."""
+        self.started = False
+
     def add_to(self, ref: np.ndarray, angles: np.ndarray, valid: bool = True) -> np.ndarray:
         """Add K v to the r'' entries of the guard's roll, pitch and yaw of ``ref`` =
         [r; r'; r''] (in place) and return the accelerations added [rad/s^2]. With
-        ``valid`` False (no fresh frame) it adds nothing and restarts at rest on the next
-        valid measurement: the jump of a measurement after a dropout is not a rate."""
-        if not valid:
+        ``valid`` False (no fresh frame), or an angle NaN, infinite or beyond
+        :data:`ANGLE_MAX`, it adds nothing and restarts at rest on the next valid
+        measurement: the jump of a measurement after a dropout is not a rate. ``status``
+        holds the period's bits (:func:`input_status`, :data:`STATUS_STARTED`)."""
+        self.status = input_status(angles, valid)
+        if self.status:
             self.started = False
             return np.zeros(len(CHANNELS))
+        if not self.started:
+            self.status |= STATUS_STARTED
         acc = self.gains * self.rates(angles)
         ng = co.NG
         for j, c in enumerate(CHANNELS):

@@ -78,6 +78,15 @@ def test_simulate_and_codegen_from_files_and_bad_input(demo_build, tmp_path: Pat
     assert main(["codegen", "--model", str(build), "--design", str(tmp_path / "nope.json"), "--out", str(fw)]) == 1
     assert "run `aerobat design` first" in capsys.readouterr().err
     assert (fw / "src" / "aerobat_gen.c").is_file()  # the good component was not clobbered
+    # a design with the swing damper on exports: its gains are in the component
+    data = json.loads((build / "design.json").read_text())
+    data["spec"].update(swing_damping_roll=15.0, swing_damping_pitch=1.0, swing_damping_yaw=1.0)
+    (tmp_path / "damped.json").write_text(json.dumps(data))
+    fw2 = tmp_path / "fw-damped"
+    assert main(["codegen", "--model", str(build), "--design", str(tmp_path / "damped.json"), "--out", str(fw2),
+                 "--no-measure"]) == 0  # fmt: skip
+    header = (fw2 / "include" / "aerobat_swing.h").read_text()
+    assert "#define AEROBAT_SWING_ON 1 " in header and "#define AEROBAT_SWING_GAIN_ROLL 15.0F " in header
 
 
 def test_design_json_carries_rechecked_certificates(demo_build) -> None:

@@ -18,7 +18,7 @@ from tests_helpers import double_symbols
 
 from aerobat.codegen.casadi_c import constant_divisors, count_divisions, direct_io, float_literal, floatify
 from aerobat.codegen.esp_idf import onboard_law
-from aerobat.codegen.sil import STRICT, CController
+from aerobat.codegen.sil import SOURCES, STRICT, CController
 from aerobat.design.law import NX
 from aerobat.symbolic import coordinates as co
 
@@ -102,7 +102,7 @@ def test_every_generated_file_has_the_banner(paper_component, paper_model) -> No
 def test_host_build_is_warning_free_and_references_no_double_routine(paper_component, tmp_path) -> None:
     _, folder = paper_component
     names: list[str] = []
-    for src in ("src/aerobat_gen.c", "src/aerobat_guard.c"):
+    for src in SOURCES:
         obj = tmp_path / (Path(src).stem + ".o")
         subprocess.run(
             ["gcc", *STRICT, "-O2", "-c", f"-I{folder}/include", f"-I{folder}/src", str(folder / src), "-o", str(obj)],
@@ -122,7 +122,7 @@ def test_host_build_is_warning_free_and_references_no_double_routine(paper_compo
 
 def test_no_heap_no_static_mutable_state(paper_component) -> None:
     comp, _ = paper_component
-    for rel in ("src/aerobat_gen.c", "src/aerobat_guard.c"):
+    for rel in SOURCES:
         code = re.sub(r"/\*.*?\*/", "", comp.files[rel], flags=re.S)
         assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", code), rel
         for m in re.finditer(r"^\s*static\s+(?!const\b|int casadi_f|int is_finite|uint32_t rnd)[^(]*[;=]", code, re.M):
@@ -195,7 +195,7 @@ def test_sanitizers_and_fuzzing_of_the_c_api(paper_component, tmp_path) -> None:
         [
             "gcc", *STRICT, "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
             "-DAEROBAT_FUZZ=20000", f"-I{folder}/include", f"-I{folder}/src", f"-I{folder}/test",
-            str(folder / "src/aerobat_gen.c"), str(folder / "src/aerobat_guard.c"), str(folder / "test/test_main.c"),
+            *(str(folder / s) for s in SOURCES), str(folder / "test/test_main.c"),
             "-lm", "-o", str(exe),
         ],
         check=True, capture_output=True, text=True,

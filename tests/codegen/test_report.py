@@ -20,15 +20,20 @@ from aerobat.codegen import targets as T
 from aerobat.codegen.sil import STRICT
 
 KEYS = [
-    *(f"instructions.{e}.{k}" for e in ("thrust", "step", "period") for k in ("typical", "worst")),
+    *(f"instructions.{e}.{k}" for e in ("swing", "thrust", "step", "period") for k in ("typical", "worst")),
     "divisions",
     "square_roots",
     "esp32.typical",
     "esp32.worst",
     *(f"{s}.{t}" for t in ("arm", "xtensa") for s in ("text", "data", "bss")),
+    "text.swing.arm",
+    "text.swing.xtensa",
     "stack.arm",
+    "stack.swing.arm",
     "stack.xtensa",
+    "stack.swing.xtensa",
     "ram.state",
+    "ram.swing_state",
     "ram.work_thrust",
     "ram.work_step",
 ]
@@ -115,8 +120,8 @@ def test_divisions_and_square_roots_match_an_independent_count(paper_component, 
     assert rows["divisions"] == comp.divisions_per_step
     require(T.ARM_CC, "arm-none-eabi-objdump")
     rep = T.compile_objects(folder, tmp_path, "arm")
-    gen, api = (_arm_ops(o) for o in rep.objects)
-    assert all(v == {"vdiv.f32": 0, "vsqrt.f32": 0} for v in api.values()), api
+    gen, *api = (_arm_ops(o) for o in rep.objects)  # aerobat_gen.c, then the hand-written API
+    assert len(api) == 2 and all(v == {"vdiv.f32": 0, "vsqrt.f32": 0} for a in api for v in a.values()), api
     per = {
         op: sum(v[op] * (steps if fn.endswith("_step") else 1) for fn, v in gen.items())
         for op in ("vdiv.f32", "vsqrt.f32")
@@ -131,7 +136,7 @@ def test_worst_case_and_typical_come_from_qemu(measured, tmp_path) -> None:
     deterministic: instruction counting, not timing)."""
     folder, table = measured
     rows = {r.key: r for r in table}
-    for entry in ("thrust", "step", "period"):
+    for entry in ("swing", "thrust", "step", "period"):
         typ, worst = rows[f"instructions.{entry}.typical"], rows[f"instructions.{entry}.worst"]
         assert typ.value is not None and worst.value is not None
         assert worst.value >= typ.value > 0
@@ -140,7 +145,7 @@ def test_worst_case_and_typical_come_from_qemu(measured, tmp_path) -> None:
     assert rc == 0
     plain = T.icounts(out)
     assert plain.fuzz == [] and len(plain.vectors) == 64  # the 64 test vectors of esp_idf.test_vectors
-    assert rows["instructions.period.typical"].value == statistics.median(t + s for t, s in plain.vectors)
+    assert rows["instructions.period.typical"].value == statistics.median(sum(p) for p in plain.vectors)
     # the ESP32 estimate is its formula: instructions + 169 per division + 150 per square root, at 240 MHz
     n, d, q = (rows[k].value for k in ("instructions.period.typical", "divisions", "square_roots"))
     assert rows["esp32.typical"].value == pytest.approx((n + 169 * d + 150 * q) / 240, abs=0.05)  # type: ignore[operator]
@@ -259,7 +264,7 @@ def test_the_example_task_runs_on_a_periodic_timer_and_counts_overruns(paper_com
     exe = tmp_path / "example"
     srcs = [
         str(folder / "examples/hover_task/main/main.c"),
-        *(str(folder / s) for s in ("src/aerobat_gen.c", "src/aerobat_guard.c")),
+        *(str(folder / s) for s in T.SOURCES),
     ]
     subprocess.run(["gcc", *STRICT, "-O1", *inc, *srcs, "-c"], cwd=tmp_path, check=True)
     subprocess.run(["gcc", "-std=c99", "-O1", f"-I{stubs}", "-c", "host.c"], cwd=tmp_path, check=True)

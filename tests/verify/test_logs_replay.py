@@ -188,3 +188,31 @@ def test_alignment_without_exact_matches_finds_the_latency(sim, runs, tmp_path: 
     # coarsest common step of 2 ms and 1/240 s) and the grid's 1/64 frame
     assert abs(mc.offset - 0.012) <= 1 / 6000 + 1 / (64 * 240) + 1e-9, mc.offset
     assert mc.residual < 1e-5  # the 5 um rounding, not a frame off (the frames' noise is 0.3 mm)
+
+
+def test_a_log_flown_with_the_swing_damper_replays(paper_model, paper_design, tmp_path: Path) -> None:
+    """The damper on (K = 15, 1, 1), flown by the generated C (law and aerobat_swing): the
+    telemetry's r'' columns hold the reference as passed to aerobat_thrust, after the damper
+    (docs/flight_logs.md), so the replay of the C reproduces the log to its 9 digits and the
+    double law stays within the tolerance. The same log with the damper's accelerations
+    taken out of r'' (the reference before aerobat_swing) diverges: the replay needs them."""
+    from tests_helpers import with_swing_damper
+
+    from aerobat.codegen.esp_idf import build_component, write_component
+
+    design = with_swing_damper(paper_design, 15.0, 1.0, 1.0)
+    sim = Simulator.build(paper_model, design)
+    folder = tmp_path / "fw"
+    write_component(build_component(paper_model, design, "host", law=sim.law), folder)
+    r = sim.run(scenario(mocap_loss_probability=0.05), CController(folder))
+    write_session(r, sim.Ts, tmp_path / "m.csv", tmp_path / "t.csv")
+    log = read_session(tmp_path / "m.csv", tmp_path / "t.csv")
+    added = log.ref[:, 15:18]
+    assert np.all(np.abs(added).max(axis=0) > 0.02)  # the damper's r'' [rad/s^2] is in the log (yaw: K = 1 1/s)
+    res = replay(log, CReplay(folder))
+    assert not res.diverged and res.max_error.max() < 1e-8, res.summary()
+    assert len(res.status_mismatch) == 0
+    res_py = replay(log, PythonReplay(sim.law, sim.design))
+    assert not res_py.diverged, res_py.summary()
+    before = dataclasses.replace(log, ref=np.hstack([log.ref[:, :15], np.zeros_like(added)]))
+    assert replay(before, CReplay(folder)).diverged

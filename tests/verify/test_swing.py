@@ -6,16 +6,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from tests_helpers import with_swing_damper
 
-from aerobat.config import load_config
 from aerobat.design.law.swing import SwingDamper
-from aerobat.design.pipeline import DesignSpec, run_bounds, run_design
-from aerobat.errors import ArtefactError, ConfigError
-from aerobat.symbolic.model import derive
+from aerobat.design.pipeline import DesignSpec
+from aerobat.errors import ConfigError
 from aerobat.verify.results import metrics
 from aerobat.verify.scenario import load_scenario
 from aerobat.verify.simulate import Simulator
@@ -89,13 +87,6 @@ def test_add_to_drives_the_attitude_acceleration_references_and_lets_go_without_
     assert np.allclose(d.add_to(np.zeros(18), np.array([0.1, 0.1, 0.1])), 0.0, atol=1e-15)
 
 
-@pytest.fixture(scope="module")
-def separated():
-    model = derive(load_config("paper-separated"))
-    spec = DesignSpec()
-    return model, run_design(run_bounds(model, spec), spec)
-
-
 def swing_peaks(r) -> np.ndarray:
     """Aerobat's peak relative roll [deg] in each second of the run (about its mean after 1 s)."""
     t, roll = r.t, r.body[:, 3]
@@ -161,22 +152,39 @@ def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
     assert np.sqrt(np.mean(np.sum(e**2, axis=1))) < 2e-3
 
 
-def test_codegen_refuses_a_design_with_the_swing_damper_on(tmp_path) -> None:
-    """The damper is not in the generated C: `aerobat codegen` says so and writes nothing
-    (exit 1, an artefact the stage cannot take)."""
-    from aerobat.cli import main
-    from aerobat.codegen.esp_idf import check_exportable
-    from aerobat.design.artefacts import Design
-    from aerobat.design.artefacts.spec import spec_to_json
+def test_codegen_exports_a_design_with_the_swing_damper_on(paper_model, paper_design) -> None:
+    """The component of a design with the damper on carries its gains (float literals of the
+    spec's, in include/aerobat_swing.h) and switches it on; the default design's is
+    generated too, off (AEROBAT_SWING_ON 0, gains 0)."""
+    from aerobat.codegen.casadi_c import float_literal
+    from aerobat.codegen.esp_idf import build_component
 
-    ref = Path(__file__).resolve().parents[1] / "design" / "data" / "paper_design.json"
-    data = json.loads(ref.read_text())
-    check_exportable(Design.from_json(data))  # the reference design: damper off, exportable
-    data["spec"] = spec_to_json(DesignSpec(swing_damping_roll=15.0, swing_damping_yaw=1.0))
-    path = tmp_path / "design.json"
-    path.write_text(json.dumps(data))
-    with pytest.raises(ArtefactError, match=r"swing_damping_roll = 15, swing_damping_yaw = 1: the swing damper"):
-        check_exportable(Design.load(path))
-    out = tmp_path / "fw"
-    assert main(["codegen", "--model", str(tmp_path / "no-model"), "--design", str(path), "--out", str(out)]) == 1
-    assert not out.exists()
+    for gains, on in (((15.0, 1.0, 1.0), "1"), ((0.0, 0.0, 0.0), "0")):
+        comp = build_component(paper_model, with_swing_damper(paper_design, *gains))
+        header = comp.files["include/aerobat_swing.h"]
+        assert f"#define AEROBAT_SWING_ON {on} " in header
+        for axis, k in zip(("ROLL", "PITCH", "YAW"), gains, strict=True):
+            assert f"#define AEROBAT_SWING_GAIN_{axis} {float_literal(k)} " in header
+        swing = json.loads(comp.files["manifest.json"])["swing"]
+        assert list(swing["gains_per_s"].values()) == list(gains) and swing["on"] == (on == "1")
+
+
+def test_a_bad_angle_is_a_missing_frame() -> None:
+    """A NaN, infinite or beyond-pi angle (float pi, what the C compares with) is taken as
+    no fresh frame: nothing added, restart at rest, with the status bits of aerobat_swing."""
+    from aerobat.design.law import swing as sw
+
+    d = damper((15.0, 2.0, 1.0))
+    ref = np.zeros(18)
+    d.add_to(ref, np.array([0.01, 0.0, 0.0]))
+    assert d.status == sw.STATUS_STARTED
+    d.add_to(ref, np.array([0.012, 0.0, 0.0]))
+    assert d.status == 0 and ref[15] > 0 and np.count_nonzero(ref) == 1  # a roll rate only
+    for bad in (np.nan, np.inf, 4.0, -np.float32(np.pi) * (1 + 1e-6)):
+        before = ref.copy()
+        assert not np.any(d.add_to(ref, np.array([0.0, bad, 0.0])))
+        assert d.status == sw.STATUS_REJECTED and np.array_equal(ref, before) and not d.started
+    assert not np.any(d.add_to(ref, np.array([np.nan, 0.0, 0.0]), valid=False))
+    assert d.status == sw.STATUS_NOT_VALID | sw.STATUS_REJECTED
+    assert np.allclose(d.add_to(ref, np.array([0.0, float(np.float32(np.pi)), 0.0])), 0.0, atol=1e-12)
+    assert d.status == sw.STATUS_STARTED  # float pi itself is a measurement

@@ -144,7 +144,8 @@ class FlightLog:
             gyro=np.asarray(r.gyro, float).copy(),
             dt=np.full(n, float(Ts)),
             sources=(LogSource(f"simulation:{r.scenario.name}", "simulation", ""),),
-            # the simulator gives the law r and r' = r'' = 0 (steps), and starts it at x1 = y_0
-            ref=np.hstack([np.asarray(r.ref, float), np.zeros((n, 2 * co.NG))]),
+            # the reference as the law got it (r, r' = 0, r'' = 0 plus the swing damper's
+            # accelerations when it is on), and the law started at x1 = y_0
+            ref=np.asarray(r.ref_law, float).copy(),
             initial_pose=np.asarray(r.xhat[0, : co.NG], float).copy(),
         )

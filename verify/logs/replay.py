@@ -7,7 +7,9 @@ The law is started as the firmware's ``aerobat_init`` starts it (the generated
 row's measurement), any non-finite entry replaced by the trim pose, rates zero, the
 disturbance estimate and its low-passed copy at the trim's x_3*. Then, per row k, what
 the firmware's loop does: u_k = ``aerobat_thrust(ref_k)``, then ``aerobat_step(y_k,
-valid_k, dt_k)``, with the logged reference, measurement, flags and dt.
+valid_k, dt_k)``, with the logged reference, measurement, flags and dt. The logged
+reference is the one ``aerobat_thrust`` got, after the swing damper's ``aerobat_swing``
+(docs/flight_logs.md): the damper is not re-run, its output is in the log.
 
 Two laws: the onboard law through CasADi in double precision (:class:`PythonReplay`,
 ``onboard_law(model, design)``), or the generated C of ``aerobat codegen`` compiled for

@@ -14,7 +14,8 @@ other comment lines are notes), then a header line of ``name [unit]`` columns as
 - ``gyro_p``, ``gyro_q``, ``gyro_r`` [rad/s]: IMU body rates (optional);
 - ``dt`` [s, ms or us]: the dt given to ``aerobat_step``;
 - ``x_ref`` ... ``yaw_ref`` [m, rad], ``x_dref`` ... ``yaw_dref`` [m/s, rad/s],
-  ``x_ddref`` ... ``yaw_ddref`` [m/s^2, rad/s^2]: r, r' and r'' given to ``aerobat_thrust``;
+  ``x_ddref`` ... ``yaw_ddref`` [m/s^2, rad/s^2]: r, r' and r'' given to ``aerobat_thrust``
+  (after the swing damper's ``aerobat_swing``: its accelerations are in r'' when it is on);
 - ``f1`` ... ``fN`` [N]: the thrusts ``aerobat_thrust`` returned;
 - ``status`` (no unit, or [bits]): the period's status bits (thrust | step).
 

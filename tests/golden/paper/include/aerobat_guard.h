@@ -5,9 +5,12 @@
  * the caller owns aerobat_state_t (reentrant; one per guard).
  *
  * Each control period (nominally AEROBAT_TS seconds):
- *   1. read the measurement y of the guard pose and its validity;
- *   2. aerobat_thrust(&s, ref, f)  -> write the six thrusts f to the motors;
- *   3. aerobat_step(&s, y, valid_mask, dt)  (the observer update with the thrust of 2).
+ *   1. read the measurement y of the guard pose and its validity, and Aerobat's attitude
+ *      relative to its mount (aerobat_swing.h);
+ *   2. aerobat_swing(&w, angles_body_rel, valid, ref)  (the swing damper adds to ref's r'';
+ *      with its gains 0 it leaves ref unchanged);
+ *   3. aerobat_thrust(&s, ref, f)  -> write the six thrusts f to the motors;
+ *   4. aerobat_step(&s, y, valid_mask, dt)  (the observer update with the thrust of 3).
  *
  * Units (SI) and frames: the guard pose x1 = (x, y, z) [m] in the world frame (z up) and
  * (roll, pitch, yaw) [rad], ZYX Euler angles of the guard frame; rates in [m/s, rad/s];
