@@ -240,7 +240,7 @@ def _object_rows(objects: dict[str, T.ObjectReport | str]) -> list[Row]:
                     f"stack frame of aerobat_swing, {target}",
                     float(sum(own)),
                     "B",
-                    f"aerobat_swing and its helpers not inlined (-fstack-usage, {names[target]})",
+                    f"aerobat_swing and any helper gcc did not inline (-fstack-usage, {names[target]})",
                 )
             )
     return rows
