@@ -140,15 +140,16 @@ class DesignSpec:
     swing_damping_roll: float = documented(
         "swing damper (design/law/swing.py): the guard's roll acceleration reference gets this x Aerobat's roll "
         "rate relative to the guard, measured by motion capture of markers on Aerobat; it damps Aerobat's swing "
-        "in its bands through the guard's motion (0: off, the law without it)",
+        "in its bands through the guard's motion (in the firmware: the component's aerobat_swing; 0: off, the law "
+        "without it)",
         "1/s",
         Range(0),
         default=0.0,
     )
     swing_damping_pitch: float = documented(
         "the same for the pitch acceleration reference and Aerobat's relative pitch rate, the measured pitch "
-        "first notched at the gait frequency and its second harmonic (Aerobat's wingbeat pitching is forced, "
-        "not a swing; 0: off)",
+        "first notched at the gait frequency and its second and third harmonics (Aerobat's wingbeat pitching is "
+        "forced, not a swing; 0: off)",
         "1/s",
         Range(0),
         default=0.0,

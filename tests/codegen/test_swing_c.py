@@ -204,3 +204,17 @@ def test_the_c_flies_paper_separated_with_the_damper_as_the_python_law(separated
     peak = np.abs(added).max(axis=0)
     assert np.all(peak > 0.02)  # the damper acted on every channel [rad/s^2] (yaw: K = 1 1/s)
     assert np.all(np.abs(r_c.ref_law[:, 15:18] - added).max(axis=0) <= REL_TOL * peak)
+
+
+def test_a_controller_without_the_designs_damper_is_refused(damped, paper_model, paper_component) -> None:
+    """The simulator flies the damper of its controller: a component generated with the
+    damper off flying a design with it on would silently drop it, so the run refuses."""
+    from aerobat.verify.scenario import load_scenario
+    from aerobat.verify.simulate import SimulationError, Simulator
+
+    _, _, design = damped
+    sim = Simulator.build(paper_model, design)
+    with pytest.raises(SimulationError, match=r"swing damper has gains \[0.0, 0.0, 0.0\] 1/s, the design's spec \[15"):
+        sim.run(dataclasses.replace(load_scenario("hover"), duration=0.1), CController(paper_component[1]))
+    r = sim.run(dataclasses.replace(load_scenario("hover"), duration=0.1))  # its own (Python) controller: the damper
+    assert np.any(r.ref_law[:, 15:18] != 0)
