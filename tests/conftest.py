@@ -31,6 +31,23 @@ def lumped_model() -> Model:
     return derive(load_config("paper-lumped"))
 
 
+def rigid(cfg: Config) -> Config:
+    """``cfg`` without the strips' added mass: the rigid tree alone, which the second
+    derivations (Pinocchio, Newton–Euler) model. The added mass has its own checks
+    (tests/symbolic/test_added_mass.py, against the Lagrangian's definition)."""
+    return cfg.with_aero(added_mass=False)
+
+
+@pytest.fixture(scope="session")
+def rigid_paper_model(paper_config: Config) -> Model:
+    return derive(rigid(paper_config))
+
+
+@pytest.fixture(scope="session")
+def rigid_lumped_model() -> Model:
+    return derive(rigid(load_config("paper-lumped")))
+
+
 @pytest.fixture(params=["paper", "paper-lumped"], scope="session")
 def any_model(request: pytest.FixtureRequest, paper_model: Model, lumped_model: Model) -> Model:
     return paper_model if request.param == "paper" else lumped_model

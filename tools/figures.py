@@ -22,15 +22,16 @@ from aerobat.symbolic.model import derive
 FIGURES = Path(__file__).resolve().parents[1] / "docs" / "figures"
 
 
-#: (label, configuration) of the ‖G‖ table: the strip models on the "paper" preset (its
-#: equivalent band dampings), and the "paper-separated" preset (the rubber's own damping)
+#: (label, configuration) of the ‖G‖ table: the strip models on the "paper-attached" preset
+#: (nose-up mount, its equivalent band dampings), and the default "paper" preset (level
+#: mount, the rubber's own damping)
 def configurations() -> list[tuple[str, Config]]:
-    paper = load_config("paper")
+    attached = load_config("paper-attached")
     return [
-        ("unsteady (paper, default)", paper),
-        ("quasi_steady (paper)", paper.with_aero(model="quasi_steady", added_mass=False)),
-        ("separated + added mass (paper)", paper.with_aero(model="separated", added_mass=True)),
-        ("paper-separated (rubber damping)", load_config("paper-separated")),
+        ("unsteady (paper-attached)", attached),
+        ("quasi_steady (paper-attached)", attached.with_aero(model="quasi_steady", added_mass=False)),
+        ("separated + added mass (paper-attached)", attached.with_aero(model="separated", added_mass=True)),
+        ("paper (default: separated, rubber damping)", load_config("paper")),
     ]
 
 

@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
+from aerobat.config import load_config
 from aerobat.design.artefacts import CHANNELS, Bounds
 from aerobat.design.bounds import (
     BoundsError,
@@ -58,8 +59,8 @@ def test_free_body_divergence_is_reported_not_returned(paper_config, setup) -> N
     """Undamped bands (the paper's Eq. 7) with the attached-flow lifting line: Aerobat's free
     motion in its bands is unstable (docs/model.md, "Band damping"); the identification
     says so instead of returning NaN bounds. (The trim is static: damping does not move it.)"""
-    _, trim = setup
-    m = derive(undamped(paper_config))
+    m = derive(undamped(load_config("paper-attached")))
+    trim = hover_trim(m, extended_state_model(m))
     with pytest.raises(BoundsError, match="diverged"):
         disturbance_bound(m, trim, frequencies=[m.gait.frequency], method=DisturbanceMethod.FREE_BODY, cycles=8)
 

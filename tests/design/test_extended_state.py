@@ -9,6 +9,7 @@ from aerobat.design.extended_state import extended_state_model
 from aerobat.design.linearize import design_model, linearize_plant, structural_report
 from aerobat.design.trim import TrimError, hover_trim
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.model import derive
 from aerobat.symbolic.spatial import euler_rate_to_body_omega, rot_zyx_np
 from aerobat.symbolic.thrusters import wrench_matrix
 
@@ -92,10 +93,14 @@ def test_hover_trim_balances_within_limits(paper_model, trim) -> None:
 
 
 def test_trim_fails_clearly_without_rotational_stiffness(lumped_model) -> None:
-    """The paper's Eq. 7 bands have no rotational stiffness: the gait's mean pitching
-    moment cannot be balanced, and the trim says so instead of returning nonsense."""
+    """The paper's Eq. 7 bands have no rotational stiffness: with the attached-flow lifting
+    line the gait's mean pitching moment (-0.014 N m) cannot be balanced, and the trim says
+    so instead of returning nonsense. (The separated-flow model's symmetric gait has almost
+    none, and paper-lumped trims.)"""
+    m = derive(lumped_model.config.with_aero(model="unsteady", added_mass=False))
     with pytest.raises(TrimError, match=r"rotational stiffness|cannot hold"):
-        hover_trim(lumped_model, extended_state_model(lumped_model), max_iter=6)
+        hover_trim(m, extended_state_model(m), max_iter=6)
+    hover_trim(lumped_model, extended_state_model(lumped_model))
 
 
 def test_linearisations_and_structure(paper_model, es, trim) -> None:

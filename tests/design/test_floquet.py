@@ -28,8 +28,9 @@ def free_body_trim(model: Model):
 
 
 @pytest.fixture(scope="module")
-def separated_model() -> Model:
-    return derive(load_config("paper-separated"))
+def separated_model(paper_model: Model) -> Model:
+    """The default preset: separated flow, added mass, the rubber's own band damping."""
+    return paper_model
 
 
 @pytest.fixture(scope="module")
@@ -75,9 +76,11 @@ def test_lateral_damping_above_the_threshold_stabilises(separated_model: Model) 
     assert fl.stable and fl.spectral_radius < 0.99
 
 
-def test_default_preset_hang_is_stable(paper_model: Model) -> None:
-    """The default preset's equivalent band dampings keep the hang stable (what its closed loop relies on)."""
-    fl = held_guard_floquet(paper_model, free_body_trim(paper_model))
+def test_attached_flow_preset_hang_is_stable() -> None:
+    """paper-attached's equivalent band dampings keep its hang stable (what its closed loop,
+    without the swing damper, relies on)."""
+    model = derive(load_config("paper-attached"))
+    fl = held_guard_floquet(model, free_body_trim(model))
     assert fl.stable and fl.summary().startswith("Aerobat's hang in its bands (guard held): stable")
 
 

@@ -141,16 +141,32 @@ def _check_with(paper_bounds, errors, **spec):
     return g_check(dataclasses.replace(paper_bounds, g_errors=errors), DesignSpec(**spec))
 
 
-def test_the_default_preset_passes_and_the_law_is_simplified(paper_bounds, paper_design) -> None:
-    """The default spec's check passes on every channel (the default ``law_g`` is
-    simplified because of that): the design says so, and each margin is positive."""
+def test_the_default_preset_check_keeps_the_exact_rows_where_the_margin_is_thin(paper_bounds, paper_design, es) -> None:
+    """The default spec's check: x, y, z and pitch pass and are simplified. Roll and yaw
+    fail by their extra rate: the symmetric gait gives them no disturbance (|G| ~ 1e-13),
+    so their G bound is the coupling alone, a thin margin that the simplified g's error
+    over the default rate and acceleration envelope exceeds; the design keeps their exact
+    rows and says so. At a quarter of the envelope every channel passes (the check follows
+    the envelope, not a fixed answer)."""
     c = paper_design.law_g
     assert c is not None and c.law == SIMPLIFIED
-    assert c.verdict == ["pass"] * 6 and paper_design.g_uses == (SIMPLIFIED,) * 6
-    assert all(e <= b for e, b in zip(c.extra_rate, c.extra_rate_budget, strict=True))
+    assert c.verdict[:3] == ["pass"] * 3 and c.verdict[4] == "pass"
+    assert c.verdict[3].startswith("fail: extra rate") and c.verdict[5].startswith("fail: extra rate")
+    assert paper_design.g_uses == (SIMPLIFIED,) * 3 + (EXACT, SIMPLIFIED, EXACT)
+    for j, (e, b) in enumerate(zip(c.extra_rate, c.extra_rate_budget, strict=True)):
+        assert (e <= b) == (c.verdict[j] == "pass")
+    peak = np.asarray(paper_bounds.G.peak)
+    assert np.abs(peak[[3, 5]]).max() < 1e-9 * np.abs(peak).max()
     assert c == _check_with(paper_bounds, paper_bounds.g_errors)
     exact = _check_with(paper_bounds, paper_bounds.g_errors, law_g="exact")
     assert exact.verdict == c.verdict and exact.uses == [EXACT] * 6
+    spec = DesignSpec()
+    narrow = dict(
+        rate_envelope=tuple(r / 4 for r in spec.rate_envelope),
+        acceleration_envelope=tuple(a / 4 for a in spec.acceleration_envelope),
+    )
+    errors = simplified_g_errors(es, paper_bounds.trim, paper_bounds.G, DesignSpec(**narrow))
+    assert _check_with(paper_bounds, errors, **narrow).uses == [SIMPLIFIED] * 6
 
 
 def test_a_frozen_g2_is_refused(paper_bounds, es, x1_trim) -> None:
@@ -192,9 +208,9 @@ def test_a_wider_envelope_or_a_wrong_nominal_is_refused(paper_bounds, es, x1_tri
     )
     errors = simplified_g_errors(es, paper_bounds.trim, paper_bounds.G, DesignSpec(**wide))
     c = _check_with(paper_bounds, errors, **wide)
-    # roll and yaw: their G bound is the coupling alone, with a thin margin; pitch has its own
-    assert c.uses == [SIMPLIFIED] * 3 + [EXACT, SIMPLIFIED, EXACT]
-    assert c.verdict[3].startswith("fail: extra rate") and c.verdict[5].startswith("fail: extra rate")
+    # roll and yaw fail already at the default envelope; at four times it pitch fails too
+    assert c.uses == [SIMPLIFIED] * 3 + [EXACT] * 3
+    assert all(v.startswith("fail: extra rate") for v in c.verdict[3:])
     # the g_3 term grows with the rates (x4), g_1's with rate x rate and rate x acceleration (x16)
     base = paper_bounds.g_errors.extra_rate
     for j in (3, 4, 5):
@@ -250,7 +266,7 @@ def test_euler_rates_invert_the_euler_rate_map() -> None:
 def test_pruning_drops_only_what_single_precision_cannot_see(paper_model, paper_design, es, x1_trim) -> None:
     """prune() drops an entry at most 2^-24 of its column's largest within its block, and
     nothing else; on the preset the dropped coefficients of g_1 and C (g_2 = T(eta) C)
-    are at most 1e-15 of their column (rounding residues of the trim's 8e-12 rad roll),
+    are at most 1e-15 of their column (rounding residues of an 8e-12 rad roll in the trim),
     and the law with them dropped matches the unpruned law over random states (around
     the hover, bad measurements, dt out of range): the same status, the estimate within
     1e-9 relative (the dropped terms' 1e-15, amplified by the gains' 1e3; measured about
@@ -260,10 +276,15 @@ def test_pruning_drops_only_what_single_precision_cannot_see(paper_model, paper_
         prune(C, (slice(0, 2), slice(2, 3))), [[1.0, 0.0, 3.0], [0.0, 2.0, 1e-6], [5.0, 0.0, -1e-30]]
     )
     assert prune(np.array([1.0, -0.5 * PRUNE, 2 * PRUNE]), (slice(0, 3),)).tolist() == [1.0, 0.0, 2 * PRUNE]
+    # expanded about the trim with the 8e-12 rad roll that a trim's rounding can leave (the
+    # default preset's trim is exactly level): the residues that single precision cannot see
+    x1_trim = x1_trim.copy()
+    x1_trim[co.GUARD_ROLL] = 8e-12
     full, pruned = simplified_g(es, x1_trim, tol=0.0), simplified_g(es, x1_trim)
     g1f, g1p = (np.array(g.g1(x1_trim, np.zeros(co.NG))).ravel() for g in (full, pruned))
-    assert g1f[1] != 0 and abs(g1f[1]) <= 1e-15 * abs(g1f[2]) and g1p[1] == 0  # y: -1.2e-26 against gravity
-    np.testing.assert_array_equal(np.delete(g1p, 1), np.delete(g1f, 1))
+    np.testing.assert_array_equal(g1p, g1f)  # g_1 at rest is gravity alone: nothing to drop
+    a, b = np.array(full.g2(x1_trim)), np.array(pruned.g2(x1_trim))
+    assert 0 < np.abs(a - b).max() <= 1e-15 * np.abs(a).max()  # the roll's residues (4e-25), dropped
     for x1 in _random_poses(rng := np.random.default_rng(11), x1_trim, 20, 0.5):
         a, b = np.array(full.g2(x1)), np.array(pruned.g2(x1))
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-15 * np.abs(a).max())

@@ -11,6 +11,7 @@ to the definition) and closed forms derived by hand in the tests' docstrings.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 
@@ -19,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from aerobat.config import Config, load_config
+from aerobat.config import AeroConfig, Config, load_config
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.added_mass import added_mass_bodies, impulse_loads
 from aerobat.symbolic.aero.section import Section
@@ -38,15 +39,22 @@ def with_added_mass(cfg: Config) -> Config:
 
 
 @pytest.fixture(scope="module")
+def rigid_model() -> Model:
+    """The paper-attached preset (the paper's attached-flow model, nose-up mount), which has
+    no added mass: the reference the differences are taken against."""
+    return derive(load_config("paper-attached"))
+
+
+@pytest.fixture(scope="module")
 def am_model() -> Model:
-    """The paper preset with the strips' apparent mass."""
-    return derive(with_added_mass(load_config("paper")))
+    """The same with the strips' apparent mass."""
+    return derive(with_added_mass(load_config("paper-attached")))
 
 
 @pytest.fixture(scope="module")
 def am_undamped() -> Model:
     """The same without band damping (the energy-conserving system)."""
-    return derive(with_added_mass(undamped(load_config("paper"))))
+    return derive(with_added_mass(undamped(load_config("paper-attached"))))
 
 
 def _q_flat() -> np.ndarray:
@@ -54,21 +62,34 @@ def _q_flat() -> np.ndarray:
     return np.zeros(co.NQ)
 
 
-def test_the_flag_is_off_by_default_and_model_json_records_it(paper_model, am_model) -> None:
-    assert paper_model.config.aero.added_mass is False
-    assert added_mass_bodies(paper_model.config) == ()
-    assert model_json(paper_model)["aero"]["added_mass"] is False
+def test_the_flag_is_on_in_the_default_preset_off_by_default_and_model_json_records_it(
+    paper_model, rigid_model, am_model
+) -> None:
+    """The default preset carries the added mass; a configuration whose [aero] table does
+    not name it (the field's default) and paper-attached (the paper's model) do not."""
+    assert paper_model.config.aero.added_mass is True
+    assert AeroConfig().added_mass is False
+    assert rigid_model.config.aero.added_mass is False
+    assert added_mass_bodies(rigid_model.config) == ()
+    assert model_json(rigid_model)["aero"]["added_mass"] is False
     assert model_json(am_model)["aero"]["added_mass"] is True
+    assert model_json(paper_model)["aero"]["added_mass"] is True
     assert len(added_mass_bodies(am_model.config)) == len(strip_layout(am_model.config))
 
 
-def test_the_flag_at_its_default_keeps_the_configuration_hash(paper_model, am_model) -> None:
-    """The digest of the paper preset is the one of the files written before the flag
-    existed (tests/design/data/paper_design.json's config_hash), so their hashes and the
-    golden C's banner stay; switched on, it is another model with another hash."""
+def test_the_flag_at_its_default_keeps_the_configuration_hash(rigid_model, am_model) -> None:
+    """A configuration without the flag has the digest of the files written before the flag
+    existed: tests/design/data/paper_design.json's config_hash was written from the preset
+    "paper" of that time, which paper-attached is under another name and description. So
+    their hashes and banners stay; switched on, it is another model with another hash."""
     ref = json.loads((REPO / "tests" / "design" / "data" / "paper_design.json").read_text())["config_hash"]
-    assert paper_model.config.digest() == ref
-    assert am_model.config.digest() != ref
+    then = dataclasses.replace(
+        rigid_model.config,
+        name="paper",
+        description="Aerobat in its guard: paper geometry, four anchored bands, Eq. 1 thruster layout",
+    )
+    assert then.digest() == ref
+    assert dataclasses.replace(am_model.config, name=then.name, description=then.description).digest() != ref
 
 
 def test_a_plate_accelerated_normal_to_itself_feels_its_apparent_mass() -> None:
@@ -87,7 +108,7 @@ def test_a_plate_accelerated_normal_to_itself_feels_its_apparent_mass() -> None:
             assert got == pytest.approx(-expected * ddhv * np.eye(3)[2], abs=1e-15), (axis, dhv, ddhv)
 
 
-def test_the_model_feels_the_apparent_mass_of_its_planform(paper_model, am_model) -> None:
+def test_the_model_feels_the_apparent_mass_of_its_planform(rigid_model, am_model) -> None:
     """Wings flat, guard translated along the strips' common normal n: n^T (D_on - D_off) n
     = sum_i rho pi c_i^2 b_i / 4; for the linear-chord segments this is the planform's
     exact (rho pi / 4) int c^2 dy = (rho pi / 4) L (c_0^2 + c_0 c_1 + c_1^2) / 3 minus the
@@ -95,7 +116,7 @@ def test_the_model_feels_the_apparent_mass_of_its_planform(paper_model, am_model
     segments' chord and span (in-plane) it adds nothing."""
     q = _q_flat()
     R = np.array(am_model["body_poses"](q)[2 * 2])  # R_world_left_proximal
-    dD = np.array(am_model.mass_matrix(q) - paper_model.mass_matrix(q))[np.ix_(co.GUARD[:3], co.GUARD[:3])]
+    dD = np.array(am_model.mass_matrix(q) - rigid_model.mass_matrix(q))[np.ix_(co.GUARD[:3], co.GUARD[:3])]
     w, a = am_model.config.wing, am_model.config.aero
     exact = 0.0
     for seg, n in ((w.proximal, a.strips_proximal), (w.distal, a.strips_distal)):
@@ -107,12 +128,12 @@ def test_the_model_feels_the_apparent_mass_of_its_planform(paper_model, am_model
     assert exact > 0.03 * am_model.config.aerobat_mass  # the check can fail: a few percent of Aerobat
 
 
-def test_the_flap_and_fold_axes_carry_the_strips_apparent_inertia(paper_model, am_model) -> None:
+def test_the_flap_and_fold_axes_carry_the_strips_apparent_inertia(rigid_model, am_model) -> None:
     """Wings flat: D_on - D_off on flap = sum m_a d^2 (d the mid-chord point's distance from
     the flap axis, |station| - shoulder y), on fold the distal strips' sum m_a (d - L_prox)^2;
     the pitch term adds nothing there, the joint axes being parallel to the chord."""
     q = _q_flat()
-    dD = np.array(am_model.mass_matrix(q) - paper_model.mass_matrix(q))
+    dD = np.array(am_model.mass_matrix(q) - rigid_model.mass_matrix(q))
     cfg = am_model.config
     i_flap, i_fold = co.INDEX["flap"], co.INDEX["fold"]
     strips = strip_layout(cfg)
@@ -177,7 +198,7 @@ def test_recursive_route_equals_lagrangian_definition_with_added_mass(preset: st
         assert np.abs(np.array(model.bias_forces(qn, 0 * dqn)) - G).max() <= 1e-13 * np.abs(G).max()
 
 
-def test_D_stays_symmetric_positive_definite_and_T_its_quadratic_form(paper_model, am_model) -> None:
+def test_D_stays_symmetric_positive_definite_and_T_its_quadratic_form(rigid_model, am_model) -> None:
     """At random states: D = D^T > 0, T = 1/2 dq^T D dq (T with T_a), and the added part
     D_on - D_off is positive semi-definite (T_a >= 0) and nonzero."""
     rng = np.random.default_rng(17)
@@ -187,7 +208,7 @@ def test_D_stays_symmetric_positive_definite_and_T_its_quadratic_form(paper_mode
         assert np.allclose(D, D.T, rtol=0, atol=1e-15)
         assert np.linalg.eigvalsh(D)[0] > 0
         assert float(am_model["kinetic_energy"](q, dq)) == pytest.approx(0.5 * dq @ D @ dq, rel=1e-12)
-        ev = np.linalg.eigvalsh(D - np.array(paper_model.mass_matrix(q)))
+        ev = np.linalg.eigvalsh(D - np.array(rigid_model.mass_matrix(q)))
         assert ev[0] >= -1e-14 * np.abs(D).max() and ev[-1] > 1e-6  # round-off of the difference
 
 
@@ -295,22 +316,22 @@ def test_simulate_wing_reports_the_added_mass_beside_the_circulatory_loads() -> 
         simulate_wing(wing, flap=lambda tt: flap(tt)[:2], added_mass=True, **kw)
 
 
-def _hover_diagonals(paper_model: Model, am_model: Model, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
+def _hover_diagonals(rigid_model: Model, am_model: Model, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
     """diag D_u without and with the added mass over one gait cycle (n samples), guard and
     body at their nominal poses (q_f = 0), the wings on the gait."""
     off, on = [], []
-    for t in np.arange(n) / (n * paper_model.config.gait.frequency):
+    for t in np.arange(n) / (n * rigid_model.config.gait.frequency):
         q = np.zeros(co.NQ)
-        q[co.WINGS] = np.array(paper_model["gait"](t)[0]).ravel()
-        off.append(np.diag(np.array(paper_model["D_u"](q))))
+        q[co.WINGS] = np.array(rigid_model["gait"](t)[0]).ravel()
+        off.append(np.diag(np.array(rigid_model["D_u"](q))))
         on.append(np.diag(np.array(am_model["D_u"](q))))
     return np.array(off), np.array(on)
 
 
-def test_the_documented_size_of_the_effect_at_hover(paper_model, am_model) -> None:
+def test_the_documented_size_of_the_effect_at_hover(rigid_model, am_model) -> None:
     """docs/model.md, "Added mass": the table of diag D_u with and without over the gait
     cycle is what the model gives (to the printed digits)."""
-    off, on = _hover_diagonals(paper_model, am_model)
+    off, on = _hover_diagonals(rigid_model, am_model)
     text = (REPO / "docs" / "model.md").read_text()
     section = text.split("## Added mass", 1)[1].split("\n## ", 1)[0]
     ratio = on / off

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from aerobat.config import load_config
 from aerobat.symbolic.aero.flapping import held_gait
 from aerobat.symbolic.aero.lifting_line import LiftingLine
 from aerobat.symbolic.aero.wing3d import Planform, simulate_wing, steady_lift_coefficient
@@ -82,33 +83,40 @@ def test_state_space_form_matches_evaluate() -> None:
 
 
 @pytest.fixture(scope="module")
-def gait_result(paper_model):
-    return held_gait(paper_model, cycles=3, periodic_start=True)
+def attached_model():
+    """The paper's attached-flow lifting line (paper-attached): its lag states' slow
+    transient and its stroke-mean force along the body's x axis."""
+    return derive(load_config("paper-attached"))
 
 
-def test_flapping_gait_reaches_a_periodic_steady_state(paper_model, gait_result) -> None:
+@pytest.fixture(scope="module")
+def gait_result(attached_model):
+    return held_gait(attached_model, cycles=3, periodic_start=True)
+
+
+def test_flapping_gait_reaches_a_periodic_steady_state(attached_model, gait_result) -> None:
     # on the periodic orbit every cycle has the same mean
     m = gait_result.cycle_means_F[:, 0]
     assert np.ptp(m) < 1e-9 * abs(m[-1])
     # started from rest, the transient approaches it; its slowest lag states (inner strips,
     # c / (2 U eps_1) of several seconds) overshoot once near cycle 60 and then close in
-    transient = held_gait(paper_model, cycles=150).cycle_means_F[:, 0]
+    transient = held_gait(attached_model, cycles=150).cycle_means_F[:, 0]
     gap = np.abs(transient - m[-1])
     assert np.all(np.diff(gap[100:]) < 0) and gap[-1] < 1e-3 * abs(m[-1])
 
 
-def test_flapping_gait_mean_force_is_step_independent(paper_model, gait_result) -> None:
-    fine = held_gait(paper_model, cycles=1, steps_per_cycle=800, periodic_start=True)
+def test_flapping_gait_mean_force_is_step_independent(attached_model, gait_result) -> None:
+    fine = held_gait(attached_model, cycles=1, steps_per_cycle=800, periodic_start=True)
     assert np.allclose(fine.mean_F, gait_result.mean_F, rtol=1e-5, atol=1e-8)
 
 
-def test_flapping_gait_gives_upward_force_below_the_weight(paper_model, gait_result) -> None:
+def test_flapping_gait_gives_upward_force_below_the_weight(attached_model, gait_result) -> None:
     """The nominal mount turns the stroke-mean force along the body's x axis upward (docs);
     per the paper Aerobat cannot hover on its own: 0 < mean lift < its weight. Reported in
     docs/aerodynamics.md, not tuned."""
     from aerobat.symbolic.spatial import rot_zyx_np
 
-    F_guard = rot_zyx_np(paper_model.config.body.mount_rpy) @ gait_result.mean_F
+    F_guard = rot_zyx_np(attached_model.config.body.mount_rpy) @ gait_result.mean_F
     assert 0 < F_guard[2] < gait_result.weight
     assert abs(F_guard[1]) < 1e-9  # left-right symmetric gait: no side force
 

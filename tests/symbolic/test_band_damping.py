@@ -22,13 +22,17 @@ def test_the_dashpot_dissipates_what_the_hysteresis_does(k: float, eta: float, f
 
 
 def test_the_presets_rubber_at_the_gait_frequency() -> None:
-    cfg = load_config("paper")
-    k, f = cfg.bands[0].stiffness, cfg.gait.frequency
-    # docs/model.md, "Band damping": eta = 0.1 (natural rubber, 0.05-0.15) on k = 2.5 N/m at
-    # 5.5 Hz gives 0.1 * 2.5 / (2 pi 5.5) = 7.23e-3 N s/m, 28 times below the presets' 0.2
-    c = equivalent_damping(k, 0.1, f)
-    assert c == pytest.approx(7.234e-3, rel=1e-3)
-    assert cfg.bands[0].damping / c == pytest.approx(27.6, rel=1e-2)
+    """docs/model.md, "Band damping": eta = 0.1 (natural rubber, 0.02-0.15) on k = 2.5 N/m at
+    5.5 Hz gives 0.1 * 2.5 / (2 pi 5.5) = 7.23e-3 N s/m: the default preset's value (and on
+    paper-lumped's k = 2 N/m, 5.79e-3), 28 times below paper-attached's equivalent 0.2."""
+    for preset in ("paper", "paper-lumped"):
+        cfg = load_config(preset)
+        k, f = cfg.bands[0].stiffness, cfg.gait.frequency
+        c = equivalent_damping(k, 0.1, f)
+        assert all(b.damping == pytest.approx(c, rel=1e-3) and b.lateral_damping == 0.0 for b in cfg.bands)
+    assert equivalent_damping(2.5, 0.1, 5.5) == pytest.approx(7.234e-3, rel=1e-3)
+    attached = load_config("paper-attached")
+    assert attached.bands[0].damping / equivalent_damping(2.5, 0.1, 5.5) == pytest.approx(27.6, rel=1e-2)
 
 
 def test_bad_input_is_named() -> None:

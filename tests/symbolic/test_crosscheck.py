@@ -1,6 +1,8 @@
 """An independent second derivation: Pinocchio's numeric CRBA/RNEA on the same tree
 (docs/design.md, "What the tests show"). Agreement to 1e-10 relative at random states, D
-and H (with gravity and the band forces through Pinocchio's frame Jacobians)."""
+and H (with gravity and the band forces through Pinocchio's frame Jacobians), on the presets'
+rigid trees (without the strips' added mass, which Pinocchio's rigid bodies cannot carry:
+its second derivation is the Lagrangian's definition, tests/symbolic/test_added_mass.py)."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ from aerobat.symbolic.crosscheck import pinocchio_tree
 from conftest import random_state
 
 
-@pytest.mark.parametrize("preset_model", ["paper_model", "lumped_model"])
+@pytest.mark.parametrize("preset_model", ["rigid_paper_model", "rigid_lumped_model"])
 def test_pinocchio_agrees_on_D_and_H(request, preset_model: str) -> None:
     model = request.getfixturevalue(preset_model)
     pt = pinocchio_tree(model.config)
@@ -24,9 +26,9 @@ def test_pinocchio_agrees_on_D_and_H(request, preset_model: str) -> None:
         assert np.abs(H1 - H2).max() <= 1e-10 * np.abs(H1).max()
 
 
-def test_pinocchio_sees_a_different_model_when_parameters_differ(paper_model, lumped_model) -> None:
+def test_pinocchio_sees_a_different_model_when_parameters_differ(rigid_paper_model, rigid_lumped_model) -> None:
     """The check can fail: the two presets' band forces differ in Pinocchio too."""
-    pt = pinocchio_tree(lumped_model.config)
+    pt = pinocchio_tree(rigid_lumped_model.config)
     q, dq = random_state(np.random.default_rng(1))
-    H1 = np.array(paper_model.bias_forces(q, dq)).ravel()
+    H1 = np.array(rigid_paper_model.bias_forces(q, dq)).ravel()
     assert np.abs(H1 - pt.bias_forces(q, dq)).max() > 1e-6

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from aerobat.cli import main
-from aerobat.config import Config
+from aerobat.config import Config, load_config
 from aerobat.symbolic.aero.diagnostics import THRESHOLD, DomainWarning, domain_report
 from aerobat.symbolic.aero.models import ATTACHED_FLOW, DICKINSON_FIT, Domain, make_strip_model
 from aerobat.symbolic.aero.strips import strip_layout
@@ -21,6 +21,12 @@ from aerobat.symbolic.summary import model_summary
 
 def _with_aero(cfg: Config, name: str) -> Config:
     return cfg.with_aero(model=name)
+
+
+@pytest.fixture(scope="module")
+def attached_model() -> Model:
+    """The paper's attached-flow model (preset paper-attached): used outside its domain."""
+    return derive(load_config("paper-attached"))
 
 
 @pytest.fixture(scope="module")
@@ -44,9 +50,9 @@ def test_domain_bounds() -> None:
     assert DICKINSON_FIT.contains(np.full(5, 45.0), re).tolist() == [False, True, True, True, False]
 
 
-def test_unsteady_at_the_default_gait_warns_with_the_numbers(paper_model: Model) -> None:
+def test_unsteady_at_the_default_gait_warns_with_the_numbers(attached_model: Model) -> None:
     with pytest.warns(UserWarning, match=r"outside its domain .*0-15 deg.* 100% of the gait cycle") as rec:
-        r = domain_report(paper_model)
+        r = domain_report(attached_model)
     assert all(issubclass(w.category, DomainWarning) for w in rec)
     # the flap and fold axes are parallel to the chord (strips.py): with the body held every
     # chord point moves normal to the chord, u_t = 0, so |alpha| = 90 deg all cycle long
@@ -77,18 +83,23 @@ def test_no_aero_is_never_outside(paper_config: Config) -> None:
     assert r.outside == 0.0 and not r.warns
 
 
-def test_summary_and_model_json_carry_the_domain(paper_model: Model, tmp_path: Path) -> None:
-    text = model_summary(paper_model)
+def test_summary_and_model_json_carry_the_domain(paper_model: Model, attached_model: Model, tmp_path: Path) -> None:
+    text = model_summary(attached_model)
     assert "aero domain (unsteady: |alpha| 0-15 deg)" in text and "left_distal" in text
-    meta = json.loads((save_model(paper_model, tmp_path) / "model.json").read_text())
+    meta = json.loads((save_model(attached_model, tmp_path / "attached") / "model.json").read_text())
     d = meta["domain"]
     assert d["model"] == "unsteady" and d["warns"] is True and d["domain"]["alpha_max_deg"] == 15.0
     assert len(d["strips"]) == 16 and d["strips"][0]["outside_weighted"] == pytest.approx(1.0)
+    # the default preset's separated-flow model: inside its 0-90 deg (the stroke reversals'
+    # low Reynolds numbers alone are outside, weighted far below the threshold)
+    assert "aero domain (separated: |alpha| 0-90 deg" in model_summary(paper_model)
+    d = json.loads((save_model(paper_model, tmp_path / "paper") / "model.json").read_text())["domain"]
+    assert d["model"] == "separated" and d["warns"] is False and d["domain"]["alpha_max_deg"] == 90.0
 
 
 @pytest.mark.parametrize("quiet", [False, True])
 def test_derive_warns_on_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[str], quiet: bool) -> None:
-    args = ["derive", "--preset", "paper-lumped", "--out", str(tmp_path)] + (["--quiet"] if quiet else [])
+    args = ["derive", "--preset", "paper-attached", "--out", str(tmp_path)] + (["--quiet"] if quiet else [])
     assert main(args) == 0
     cap = capsys.readouterr()
     warning = [line for line in cap.err.splitlines() if line.startswith("warning:")]

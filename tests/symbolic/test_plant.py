@@ -80,4 +80,4 @@ def test_plant_state_table_in_model_json(paper_model, tmp_path) -> None:
     n = paper_model["plant"].size_in(0)[0]
     assert len(rows) == n == 24 + 2 * len(strip_layout(paper_model.config))
     assert rows[0]["name"] == "guard_x" and rows[12]["name"] == "d_guard_x" and rows[24]["name"] == "z1_strip0"
-    assert meta["aero"]["model"] == "unsteady" and len(meta["aero"]["strips"]) == 16
+    assert meta["aero"]["model"] == "separated" and len(meta["aero"]["strips"]) == 16
