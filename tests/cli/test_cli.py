@@ -97,8 +97,9 @@ def test_design_json_carries_rechecked_certificates(demo_build) -> None:
     b = Bounds.load(build / "bounds.json")
     assert d.config_hash == b.config_hash
     assert [c.channel for c in d.observer] == list(b.channels)
-    # the hang's stability analysed and recorded (tests/design/test_floquet.py: stable on this preset)
-    assert b.hang is not None and b.hang.stable and b.hang.orbit_residual < 1e-8
+    # the hang's stability analysed and recorded (tests/design/test_floquet.py: on the default
+    # preset a roll swing, 1.033 per cycle, that the design's swing damper holds)
+    assert b.hang is not None and not b.hang.stable and b.hang.mode == "body_roll" and b.hang.orbit_residual < 1e-8
     for ch in d.observer:
         for obs in (ch.continuous, ch.discrete):
             cert = obs.certificate

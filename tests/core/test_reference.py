@@ -122,7 +122,7 @@ def test_preset_values_shown(text: str) -> None:
     row = next(ln for ln in body.splitlines() if ln.startswith("| `guard.mass` |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[1:6] == ["float", "kg", "> 0", "`0.07`", "="]
-    assert load_config().name == "paper" and "| `paper` | `paper-lumped` |" in body
+    assert load_config().name == "paper" and "| `paper` | `paper-attached` | `paper-lumped` |" in body
 
 
 # --- a field without documentation --------------------------------------------------------
