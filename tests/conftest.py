@@ -105,12 +105,8 @@ def paper_component(paper_model: Model, paper_design: Design, tmp_path_factory: 
 
 
 @pytest.fixture(scope="session")
-def separated() -> tuple[Model, Design]:
-    """(model, design) of the preset whose hang is unstable, ``paper-separated``, with the
-    default spec (the swing damper off); tests/verify/test_swing.py and
-    tests/codegen/test_swing_c.py switch the damper on in copies."""
-    from aerobat.design.pipeline import DesignSpec, run_bounds, run_design
-
-    model = derive(load_config("paper-separated"))
-    spec = DesignSpec()
-    return model, run_design(run_bounds(model, spec), spec)
+def separated(paper_model: Model, paper_design: Design) -> tuple[Model, Design]:
+    """(model, design) of the default preset, whose hang is unstable (separated flow, added
+    mass, the rubber's own band damping), with the default spec (the swing damper on);
+    tests/verify/test_swing.py and tests/codegen/test_swing_c.py change its gains in copies."""
+    return paper_model, paper_design

@@ -1,7 +1,7 @@
 """The swing damper in the generated C (include/aerobat_swing.h, src/aerobat_swing.c):
 its coefficients and gains against the design, its outputs against the NumPy damper
 (double), the harness's vectors on the host and on the emulated Cortex-M4F, and the
-closed loop on ``paper-separated`` flown by the C (law and damper) against the Python."""
+closed loop on the default preset flown by the C (law and damper) against the Python."""
 
 from __future__ import annotations
 
@@ -184,8 +184,8 @@ def test_the_sanitized_fuzz_feeds_the_damper_bad_angles(damped, tmp_path) -> Non
 
 
 @pytest.mark.slow
-def test_the_c_flies_paper_separated_with_the_damper_as_the_python_law(separated) -> None:
-    """hover, 3 s, paper-separated, K = 15, 1, 1: the generated C (law and aerobat_swing)
+def test_the_c_flies_the_default_preset_with_the_damper_as_the_python_law(separated) -> None:
+    """hover, 3 s, default preset, K = 15, 1, 1: the generated C (law and aerobat_swing)
     against the Python law with the NumPy damper. The thrusts within the SIL limit of the
     test vectors, 1e-4 N (tests/codegen/test_codegen.py; measured 6.0e-7 N over the 3 s:
     the loop does not amplify the float rounding that far), and the reference each law was

@@ -108,11 +108,12 @@ def test_hover_stays_inside_the_envelope_of_the_simplified_g(hover_run, paper_de
 
 
 def test_the_simplified_g_hovers_as_the_exact_g(hover_run, paper_model, paper_bounds, paper_design) -> None:
-    """The default law (simplified g on every channel) against the same design with the
-    exact g (spec law_g = "exact"): the hover's RMS position and attitude errors within
-    10 % of each other (measured: 0.1 % and 0.02 %)."""
+    """The default law (simplified g on x, y, z and pitch; exact on roll and yaw, where the
+    check refuses it: tests/design/test_simplify.py) against the same design with the exact
+    g on every channel (spec law_g = "exact"): the hover's RMS position and attitude errors
+    within 10 % of each other."""
     _, r = hover_run
-    assert paper_design.g_uses == ("simplified",) * 6
+    assert paper_design.g_uses == ("simplified",) * 3 + ("exact", "simplified", "exact")
     spec = dataclasses.replace(paper_design.spec, law_g="exact")
     exact = run_design(paper_bounds, spec)
     assert exact.g_uses == ("exact",) * 6
@@ -158,11 +159,17 @@ def test_dropout_coasts_and_the_estimate_recovers(hover_run) -> None:
     assert np.all(r.valid[(r.t > 0.01) & (r.t < 5.9), :3] == 1)  # the first frame arrives after the latency
     assert np.all(np.isfinite(r.xhat))
     # coasting: the position estimate drifts while blind (it predicts with the disturbance's
-    # mean, not its 5.5 Hz oscillation); on the first frame back the jump re-anchors it
-    # (status bit 16), and 50 ms later it is back within 2 mm of the truth
+    # mean, not its 5.5 Hz oscillation; measured 1.96 mm). On the first frame back an
+    # innovation beyond the law's limit (2 mm per channel, design/law/parameters.py) would
+    # be a jump that re-anchors the pose (status bit 16); this one is within it, so the
+    # observer takes it as a measurement. 50 ms later the estimate is within 2 mm of the truth.
     drift = np.abs(r.xhat[lost, :3] - r.x1[lost, :3]).max()
+    assert 5e-4 < drift
     back = np.nonzero((r.t > 6.2) & (r.valid[:, 0] == 1))[0][0]
-    assert r.status[back] & 16 and drift > 2e-3
+    jump = np.abs(r.y[back, :3] - r.xhat[back, :3]).max()
+    limit = 2e-3
+    assert abs(jump - limit) > 0.05 * limit  # clearly one side of the limit
+    assert bool(r.status[back] & 16) == (jump > limit), (jump, r.status[back])
     w = (r.t > r.t[back] + 0.05) & (r.t < r.t[back] + 0.5)
     assert np.abs(r.xhat[w, :3] - r.x1[w, :3]).max() <= 2e-3
     # the position error is back under the hover target's 5 mm RMS (verify/target.py) within 1 s
@@ -187,19 +194,19 @@ def test_recover_from_10_cm_and_10_deg_off_with_everything_on(hover_run) -> None
 
 
 def test_gust_is_rejected_and_a_lost_run_says_why(hover_run) -> None:
-    """The shipped gust (0.25 m/s along x at 5 s) is rejected: in the second 2-3 s after the
-    step the position error is back under the hover bound. A gust the model cannot take
-    (1 m/s: Aerobat pitches back past 80 deg in its bands) stops the run with a message that
-    names the ZYX singularity, not with a NaN."""
+    """The shipped gust (1 m/s along x at 5 s) is rejected: in the second 2-3 s after the
+    step the position error is back under the hover bound (measured 4.5 mm; 3.9 mm for
+    0.25 m/s). A gust the closed loop cannot take (2 m/s, measured: lost at 10.8 s) stops
+    the run with a message that says when, not with a NaN."""
     sim, _ = hover_run
     sc = dataclasses.replace(load_scenario("gust"), duration=8.0)
     r = sim.run(sc)
-    assert r.scenario.gust is not None and r.scenario.gust.wind[0] > 0
+    assert r.scenario.gust is not None and r.scenario.gust.wind[0] >= 1.0
     w = (r.t >= 7.0) & (r.t < 8.0)
     e = np.linalg.norm(r.x1[w, :3] - r.ref[w, :3], axis=1)
     assert np.sqrt(np.mean(e**2)) <= HOVER_TARGET.rms_position, np.sqrt(np.mean(e**2))
-    strong = dataclasses.replace(sc, gust=dataclasses.replace(sc.gust, wind=(1.0, 0.0, 0.0)))
-    with pytest.raises(SimulationError, match="ZYX Euler singularity"):
+    strong = dataclasses.replace(sc, duration=12.0, gust=dataclasses.replace(sc.gust, wind=(2.0, 0.0, 0.0)))
+    with pytest.raises(SimulationError, match=r"scenario 'gust': .* at t = \d"):
         sim.run(strong)
 
 

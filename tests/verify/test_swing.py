@@ -1,5 +1,5 @@
 """The swing damper (aerobat.design.law.swing): its filters, and the closed loop on the preset
-whose hang is unstable (paper-separated: Floquet multiplier 1.033 per gait cycle with the guard
+whose hang is unstable (the default preset: Floquet multiplier 1.033 per gait cycle with the guard
 held, tests/design/test_floquet.py), with and without it."""
 
 from __future__ import annotations
@@ -26,9 +26,12 @@ def damper(gains=(1.0, 1.0, 1.0)) -> SwingDamper:
     return SwingDamper(np.array(gains, float), 31.4, TS, FG)
 
 
-def test_off_by_default_and_gains_are_checked() -> None:
-    assert SwingDamper.from_spec(DesignSpec(), FG) is None  # the default spec: the law without it
-    assert SwingDamper.from_spec(DesignSpec(swing_damping_yaw=1.0), FG) is not None
+def test_on_by_default_and_gains_are_checked() -> None:
+    d = SwingDamper.from_spec(DesignSpec(), FG)  # the default spec: 15 / 1 / 1 1/s
+    assert d is not None and d.gains.tolist() == [15.0, 1.0, 1.0]
+    off = DesignSpec(swing_damping_roll=0.0, swing_damping_pitch=0.0, swing_damping_yaw=0.0)
+    assert SwingDamper.from_spec(off, FG) is None  # every gain 0: the law without it
+    assert SwingDamper.from_spec(dataclasses.replace(off, swing_damping_yaw=1.0), FG) is not None
     with pytest.raises(ConfigError, match="swing_damping_roll"):
         DesignSpec(swing_damping_roll=-1.0)
     with pytest.raises(ValueError, match="gait_frequency = 100"):
@@ -96,19 +99,17 @@ def swing_peaks(r) -> np.ndarray:
 
 @pytest.mark.slow
 def test_the_damper_holds_the_swing_that_grows_without_it(separated) -> None:
-    """hover, 20 s, paper-separated. Without the damper (the default spec) the swing grows
+    """hover, 20 s, default preset. Without the damper (its gains 0) the swing grows
     at the held-guard rate, 0.18 1/s (ln 1.033 x 5.5 Hz): measured 0.22 deg in the second
     second, 5.1 deg in the last, so the test asks for 10x. With K_roll = 15 1/s, K_yaw = 1 1/s
-    (docs/design.md, "Swing damper") it stays near the sensors' noise: measured at most 0.28 deg
+    and K_pitch = 1 1/s (the default spec; docs/design.md, "Swing damper") it stays near the sensors' noise: measured at most 0.28 deg
     in any second after the first, 0.15 deg in the last; the hover meets the 5 mm target
     (measured 3.36 mm, against 3.52 mm without) with less of the lift at its limit (27 % of
     the periods against 35 %)."""
     model, design = separated
     scenario = load_scenario("hover")
-    free = Simulator.build(model, design).run(scenario)
-    damped_design = dataclasses.replace(
-        design, spec=dataclasses.replace(design.spec, swing_damping_roll=15.0, swing_damping_yaw=1.0)
-    )
+    free = Simulator.build(model, with_swing_damper(design, 0.0, 0.0, 0.0)).run(scenario)
+    damped_design = design
     damped = Simulator.build(model, damped_design).run(scenario)
     p_free, p_damped = swing_peaks(free), swing_peaks(damped)
     assert p_free[-1] > 10 * p_free[1]
@@ -123,7 +124,7 @@ def test_the_damper_holds_the_swing_that_grows_without_it(separated) -> None:
 
 @pytest.mark.slow
 def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
-    """hover, 60 s, paper-separated, K_roll = 15 1/s and K_yaw = 1 1/s. Without the pitch
+    """hover, 60 s, default preset, K_roll = 15 1/s and K_yaw = 1 1/s. Without the pitch
     channel Aerobat's pitch swing at half the gait frequency grows once the roll swing is
     held (its peak relative pitch about the mean, wingbeat included: 15.3 deg in the first
     10 s, 29.6 deg in the last); with K_pitch = 1 1/s it is left with the wingbeat's (13.5 deg
@@ -133,10 +134,8 @@ def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
     scenario = dataclasses.replace(load_scenario("hover"), duration=60.0)
     runs = {}
     for k_pitch in (0.0, 1.0):
-        spec = dataclasses.replace(
-            design.spec, swing_damping_roll=15.0, swing_damping_pitch=k_pitch, swing_damping_yaw=1.0
-        )
-        runs[k_pitch] = Simulator.build(model, dataclasses.replace(design, spec=spec)).run(scenario)
+        d = with_swing_damper(design, 15.0, k_pitch, 1.0)
+        runs[k_pitch] = Simulator.build(model, d).run(scenario)
 
     def pitch_peak(r, first: bool) -> float:
         t, p = r.t, r.body[:, 4]
@@ -154,7 +153,7 @@ def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
 
 def test_codegen_exports_a_design_with_the_swing_damper_on(paper_model, paper_design) -> None:
     """The component of a design with the damper on carries its gains (float literals of the
-    spec's, in include/aerobat_swing.h) and switches it on; the default design's is
+    spec's, in include/aerobat_swing.h) and switches it on; one with every gain 0 is
     generated too, off (AEROBAT_SWING_ON 0, gains 0)."""
     from aerobat.codegen.casadi_c import float_literal
     from aerobat.codegen.esp_idf import build_component
