@@ -19,7 +19,7 @@ second-order low-pass:
     v = w_f^2 s / (s^2 + 1.4 w_f s + w_f^2) theta_measured,   w_f = ``swing_rate_bandwidth``,
 
 discretised by the bilinear transform at T_s. Aerobat's pitch swings at the gait frequency
-because the wings force it to (about 9 deg on ``paper-separated``): that is not a swing to
+because the wings force it to (about 9 deg on the default preset): that is not a swing to
 damp and would cost the lift thrusters their headroom, so the measured pitch first passes
 notches at the gait frequency f_g and its harmonics (``NOTCH_HARMONICS``),
 

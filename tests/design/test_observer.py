@@ -163,7 +163,7 @@ def test_discrete_design_is_certified_and_rechecked() -> None:
 
 def test_badly_scaled_channel_keeps_a_rechecked_certificate() -> None:
     """A symmetric channel whose |G| bound is only the floor (the roll channel of the
-    paper-separated preset: G_bar 0.052 N m/s against noise 3.5 mm) is badly scaled; the
+    default preset: G_bar 0.052 N m/s against noise 3.5 mm) is badly scaled; the
     interior-point solution at the best lambda can violate the discrete LMI by a few 1e-6.
     The design keeps the best candidate its independent re-check accepts."""
     from aerobat.design.lmi import discrete_candidates
