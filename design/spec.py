@@ -74,10 +74,13 @@ class DesignSpec:
         default="free_body",
     )
     position_bandwidth: float = documented(
-        "natural frequency w of the position loops: LQR with q_p = w^4, q_d = 0, r = 1, so K_p = w^2, K_d = sqrt(2) w",
+        "natural frequency w of the position loops: LQR with q_p = w^4, q_d = 0, r = 1, so K_p = w^2, K_d = sqrt(2) w. "
+        "Default 3: Aerobat (34 g) rides on the guard as a reaction the law feeds forward through the low-pass "
+        "at attitude_bandwidth / 4, a lag that takes damping from the x loop; at 4 rad/s its mode (0.6 Hz) keeps "
+        "a damping ratio of about 0.04-0.08, at 3 about 0.14-0.2 (docs/design.md, 'Position loops')",
         "rad/s",
         POSITIVE,
-        default=4.0,
+        default=3.0,
     )
     attitude_bandwidth: float = documented(
         "the same for the attitude loops; a quarter of it is the bandwidth of the low-pass filter "
@@ -118,10 +121,12 @@ class DesignSpec:
     )
     integral_rate: float = documented(
         "integral action on the position loops: K_i = integral_rate x K_p, the integral's pole near "
-        "-integral_rate (removes the steady offset an actuation bias leaves; 0: none)",
+        "-integral_rate (removes the steady offset an actuation bias leaves; 0: none). Default 0.2: it removes "
+        "the offset (|mean| 0.1 mm on hover) with its pole well below the x loop's, which a faster integral "
+        "pulls towards instability (docs/design.md, 'Position loops')",
         "1/s",
         Range(0),
-        default=0.8,
+        default=0.2,
     )
     integral_band: float = documented(
         "the position error's integral runs only while |xhat_1 - r| is within this (conditional "

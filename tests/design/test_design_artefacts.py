@@ -119,12 +119,15 @@ def test_the_default_design_writes_the_layout_of_schema_version_1(paper_bounds, 
     got, ref = paper_design.to_json(), _reference("paper_design.json")
     assert got["sample_time"] == ref["sample_time"] == DesignSpec().sample_time
     # Kp = w^2, Kd = sqrt(2) w (LQR on the double integrator, design/controller.py) of the
-    # spec's bandwidths, 4 and 10 rad/s; the thrust vertices 1 -+ 0.3
-    for k in ("structure", "Kp", "Kd", "method", "thrust_vertices"):
+    # spec's bandwidths, 3 and 10 rad/s (the reference file's were 4 and 10); the thrust
+    # vertices 1 -+ 0.3
+    for k in ("structure", "method", "thrust_vertices"):
         assert got["controller"][k] == ref["controller"][k], k
-    assert got["controller"]["Kp"] == [16.0] * 3 + [100.0] * 3
-    # the integral action on the positions, K_i = integral_rate K_p (0.8 x 16), none on the angles
-    assert got["controller"]["Ki"] == pytest.approx([0.8 * 16.0] * 3 + [0.0] * 3)
+    assert got["controller"]["Kp"] == pytest.approx([9.0] * 3 + [100.0] * 3, rel=1e-12)
+    assert got["controller"]["Kd"] == pytest.approx([np.sqrt(2) * 3.0] * 3 + [np.sqrt(2) * 10.0] * 3, rel=1e-9)
+    assert ref["controller"]["Kp"] == [16.0] * 3 + [100.0] * 3
+    # the integral action on the positions, K_i = integral_rate K_p (0.2 x 9), none on the angles
+    assert got["controller"]["Ki"] == pytest.approx([0.2 * 9.0] * 3 + [0.0] * 3)
     for g, r in zip(got["observer"], ref["observer"], strict=True):
         assert g["channel"] == r["channel"]
         assert g["discrete"]["Ts"] == r["discrete"]["Ts"]
