@@ -95,7 +95,7 @@ class FloquetResult:
             return line
         return (
             f"{line}: a swing doubles every {doubling:.1f} cycles ({doubling / self.frequency:.2f} s); "
-            "the bands need more damping than the model has (docs/model.md, 'Band damping')"
+            "the bands alone do not damp it: the design's swing damper must (docs/model.md, 'Band damping')"
         )
 
 

@@ -119,11 +119,22 @@ def _design(bounds: Bounds, spec: DesignSpec, out: Path) -> Design:
     from aerobat.design.pipeline import design_table, run_design
 
     if bounds.hang is not None and not bounds.hang.stable:
-        print(
-            f"warning: the bounds record {bounds.hang.summary()}: the observer and controller hold the guard, "
-            "they do not damp that swing (docs/model.md, 'Band damping')",
-            file=sys.stderr,
-        )
+        from aerobat.design.law.swing import spec_gains
+
+        on = {k: v for k, v in spec_gains(spec).items() if v > 0}
+        if on:
+            gains = ", ".join(f"{k} = {v:g}" for k, v in on.items())
+            print(
+                f"note: the bounds record {bounds.hang.summary()}; the spec's swing damper ({gains} 1/s) damps it "
+                "through the guard, from Aerobat's attitude relative to the guard (docs/design.md, 'Swing damper')"
+            )
+        else:
+            print(
+                f"warning: the bounds record {bounds.hang.summary()}: with the swing damper off (every "
+                "swing_damping gain 0) the observer and controller hold the guard, they do not damp that swing "
+                "(docs/design.md, 'Swing damper')",
+                file=sys.stderr,
+            )
     d = run_design(bounds, spec)
     d.save(out / "design.json")
     print(

@@ -159,10 +159,10 @@ def test_dropout_coasts_and_the_estimate_recovers(hover_run) -> None:
     assert np.all(r.valid[(r.t > 0.01) & (r.t < 5.9), :3] == 1)  # the first frame arrives after the latency
     assert np.all(np.isfinite(r.xhat))
     # coasting: the position estimate drifts while blind (it predicts with the disturbance's
-    # mean, not its 5.5 Hz oscillation; measured 1.96 mm). On the first frame back an
-    # innovation beyond the law's limit (2 mm per channel, design/law/parameters.py) would
-    # be a jump that re-anchors the pose (status bit 16); this one is within it, so the
-    # observer takes it as a measurement. 50 ms later the estimate is within 2 mm of the truth.
+    # mean, not its 5.5 Hz oscillation; measured 3.1 mm). On the first frame back an
+    # innovation beyond the law's limit (2 mm per channel, design/law/parameters.py) is a
+    # jump that re-anchors the pose (status bit 16; measured 2.8 mm), one within it a
+    # measurement like any other. 50 ms later the estimate is within 2 mm of the truth.
     drift = np.abs(r.xhat[lost, :3] - r.x1[lost, :3]).max()
     assert 5e-4 < drift
     back = np.nonzero((r.t > 6.2) & (r.valid[:, 0] == 1))[0][0]
@@ -195,9 +195,9 @@ def test_recover_from_10_cm_and_10_deg_off_with_everything_on(hover_run) -> None
 
 def test_gust_is_rejected_and_a_lost_run_says_why(hover_run) -> None:
     """The shipped gust (1 m/s along x at 5 s) is rejected: in the second 2-3 s after the
-    step the position error is back under the hover bound (measured 4.5 mm; 3.9 mm for
-    0.25 m/s). A gust the closed loop cannot take (2 m/s, measured: lost at 10.8 s) stops
-    the run with a message that says when, not with a NaN."""
+    step the position error is back under the hover bound (measured 1.2 mm). A gust the
+    closed loop cannot take (2 m/s, measured: lost at 10.9 s) stops the run with a message
+    that says when, not with a NaN."""
     sim, _ = hover_run
     sc = dataclasses.replace(load_scenario("gust"), duration=8.0)
     r = sim.run(sc)
