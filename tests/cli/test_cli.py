@@ -128,11 +128,15 @@ def test_bounds_and_design_from_files(demo_build, tmp_path: Path, capsys) -> Non
     # design says its swing damper damps it; with the damper off it warns that nothing does
     assert main(["design", "--bounds", str(build / "bounds.json"), "--out", str(tmp_path / "d")]) == 0
     cap = capsys.readouterr()
-    assert "UNSTABLE, largest Floquet multiplier 1.0330" in cap.out and "swing damper (swing_damping_roll = 15" in cap.out
+    assert (
+        "UNSTABLE, largest Floquet multiplier 1.0330" in cap.out and "swing damper (swing_damping_roll = 15" in cap.out
+    )
     assert "warning" not in cap.err
     off = tmp_path / "off.toml"
     off.write_text("swing_damping_roll = 0.0\nswing_damping_pitch = 0.0\nswing_damping_yaw = 0.0\n")
-    assert main(["design", "--bounds", str(build / "bounds.json"), "--spec", str(off), "--out", str(tmp_path / "u")]) == 0
+    assert (
+        main(["design", "--bounds", str(build / "bounds.json"), "--spec", str(off), "--out", str(tmp_path / "u")]) == 0
+    )
     err = capsys.readouterr().err
     assert "UNSTABLE, largest Floquet multiplier 1.0330" in err and "do not damp that swing" in err
 

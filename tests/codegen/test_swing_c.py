@@ -41,6 +41,16 @@ def damped(paper_model, paper_design, tmp_path_factory):
     return comp, folder, design
 
 
+@pytest.fixture(scope="module")
+def undamped(paper_model, paper_design, tmp_path_factory):
+    """(Component, folder, design) of the default preset with every damper gain 0."""
+    design = with_swing_damper(paper_design, 0.0, 0.0, 0.0)
+    comp = build_component(paper_model, design)
+    folder = tmp_path_factory.mktemp("undamped")
+    write_component(comp, folder)
+    return comp, folder, design
+
+
 def _floats_in(text: str, name: str) -> np.ndarray:
     body = re.search(rf"{name}\[[^=]*= \{{(.*?)\}};", text, re.S).group(1)  # type: ignore[union-attr]
     return np.array([float(v.strip("{} F")) for v in body.replace("}", "").replace("{", "").split(",")])
@@ -103,11 +113,11 @@ def test_the_c_damper_matches_the_numpy_one(damped) -> None:
     assert np.all(err <= REL_TOL * peak), (err / peak).tolist()
 
 
-def test_with_its_gains_0_the_module_leaves_ref_unchanged(paper_component) -> None:
-    """The default design (damper off): aerobat_swing is generated all the same and returns
+def test_with_its_gains_0_the_module_leaves_ref_unchanged(undamped) -> None:
+    """A design with the damper off: aerobat_swing is generated all the same and returns
     its input checks with AEROBAT_SWING_OFF, ref bit for bit as given; the controller has
     no damper then (the simulator adds nothing)."""
-    comp, folder = paper_component
+    comp, folder, _ = undamped
     assert "#define AEROBAT_SWING_ON 0 " in comp.files["include/aerobat_swing.h"]
     c = CController(folder)
     assert c.damper is None
@@ -206,7 +216,7 @@ def test_the_c_flies_the_default_preset_with_the_damper_as_the_python_law(separa
     assert np.all(np.abs(r_c.ref_law[:, 15:18] - added).max(axis=0) <= REL_TOL * peak)
 
 
-def test_a_controller_without_the_designs_damper_is_refused(damped, paper_model, paper_component) -> None:
+def test_a_controller_without_the_designs_damper_is_refused(damped, paper_model, undamped) -> None:
     """The simulator flies the damper of its controller: a component generated with the
     damper off flying a design with it on would silently drop it, so the run refuses."""
     from aerobat.verify.scenario import load_scenario
@@ -215,6 +225,6 @@ def test_a_controller_without_the_designs_damper_is_refused(damped, paper_model,
     _, _, design = damped
     sim = Simulator.build(paper_model, design)
     with pytest.raises(SimulationError, match=r"swing damper has gains \[0.0, 0.0, 0.0\] 1/s, the design's spec \[15"):
-        sim.run(dataclasses.replace(load_scenario("hover"), duration=0.1), CController(paper_component[1]))
+        sim.run(dataclasses.replace(load_scenario("hover"), duration=0.1), CController(undamped[1]))
     r = sim.run(dataclasses.replace(load_scenario("hover"), duration=0.1))  # its own (Python) controller: the damper
     assert np.any(r.ref_law[:, 15:18] != 0)

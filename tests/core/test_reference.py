@@ -393,8 +393,8 @@ _OTHER_CROSS_CASES: dict[tuple[type, str], tuple[Any, Any]] = {
         _first("reference_steps", "time", 19.9),
     ),
     (DesignSpec, "decay"): (lambda r: r.update(decay=100.0), lambda r: r.update(decay=99.9)),
-    # K_i < K_d K_p (Routh) with K_d = sqrt(2) w: on the default w = 4 rad/s, rates below 5.657 1/s
-    (DesignSpec, "integral_rate"): (lambda r: r.update(integral_rate=5.66), lambda r: r.update(integral_rate=5.65)),
+    # K_i < K_d K_p (Routh) with K_d = sqrt(2) w: on the default w = 3 rad/s, rates below 4.243 1/s
+    (DesignSpec, "integral_rate"): (lambda r: r.update(integral_rate=4.25), lambda r: r.update(integral_rate=4.24)),
     (SweepSpec, "duration"): (lambda r: r.update(duration=3.0), lambda r: r.update(duration=3.01)),
     (SweepSpec, "degradation.scale"): (
         lambda r: r["degradation"].update(scale=[0.8, 0.7]),

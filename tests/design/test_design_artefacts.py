@@ -114,7 +114,11 @@ def test_the_default_design_writes_the_layout_of_schema_version_1(paper_bounds, 
         )
         assert _layout(got) == _layout(_with_added(ref, default, {extra: got[extra]}, integral)), name
         assert got["schema_version"] == ref["schema_version"] == 1
-        assert got["spec"] == _with_added(ref, default, {})["spec"] == default
+        # position_bandwidth's default moved from the reference's 4 to 3 rad/s (docs/design.md,
+        # "Position loops"); every other field is the reference's or an added one's default
+        then = _with_added(ref, default, {})["spec"]
+        assert then["position_bandwidth"] == 4.0
+        assert got["spec"] == {**then, "position_bandwidth": default["position_bandwidth"]} == default
         assert got["trim"]["method"] == ref["trim"]["method"]
     got, ref = paper_design.to_json(), _reference("paper_design.json")
     assert got["sample_time"] == ref["sample_time"] == DesignSpec().sample_time

@@ -122,14 +122,7 @@ def test_hover_bounds_lie_within_the_model_and_cover_the_truth(hover, paper_desi
     true_peak = _true_G(r, ident.window).max(axis=0)
     measured = np.array(ident.bounds.design_G_bar)
     model = np.array([ch.spec.G_bar for ch in paper_design.observer])
-    # y is the exception: there the closed loop's true peak (measured 0.029 N/s) is above the
-    # model's G_bar (0.012 N/s, the coupling alone: the symmetric gait gives y nothing on the
-    # bounds' orbit), which the log cannot resolve either and so keeps. It is the reaction of
-    # Aerobat's roll swing, which the swing damper holds but does not remove, and which the
-    # free-body orbit the bounds are taken on does not contain (docs/identification.md).
-    assert true_peak[1] > model[1]
-    covered = np.arange(6) != 1
-    assert np.all(measured[covered] >= true_peak[covered]), (measured, true_peak)
+    assert np.all(measured >= true_peak), (measured, true_peak)
     assert np.all(measured <= model + 1e-12), (measured, model)
     for j in (0, 2):
         s = ident.stats[j]
@@ -171,8 +164,7 @@ def test_a_degraded_thruster_is_found_within_its_standard_error(sim, paper_model
 def test_dropped_frames_noise_and_latency_keep_the_bounds_covering(sim, paper_model, paper_design) -> None:
     """10 % of the frames lost at random, a 100 ms outage and 8 ms latency (told to the
     identification through the sensor spec): the rows not valid are not used (one update
-    per frame received), and the measured bounds still cover the true peak |G| (but on y,
-    as on the clean hover)."""
+    per frame received), and the measured bounds still cover the true peak |G|."""
     base = load_scenario("hover").sensors
     sensors = dataclasses.replace(base, mocap_loss_probability=0.1, mocap_latency=0.008, seed=4)
     r, log = _run(sim, sensors=sensors, dropouts=(Dropout(2.0, 0.1),))
@@ -181,8 +173,7 @@ def test_dropped_frames_noise_and_latency_keep_the_bounds_covering(sim, paper_mo
     frames = len(np.unique(log.y[log.valid[:, 0] > 0, 0]))
     assert ident.stats[0].updates <= frames < int(log.valid[:, 0].sum())
     true_peak = _true_G(r, ident.window).max(axis=0)
-    covered = np.arange(6) != 1  # y: above the model's bound, as on the clean hover
-    assert np.all(np.array(ident.bounds.design_G_bar)[covered] >= true_peak[covered])
+    assert np.all(np.array(ident.bounds.design_G_bar) >= true_peak)
     for j in (0, 2):  # as on the clean hover (pitch: its upper end short of the truth)
         s = ident.stats[j]
         assert s.resolved and s.peak.lower <= true_peak[j] <= s.peak.upper, s
@@ -192,13 +183,14 @@ def test_the_onboard_observer_is_replayed_for_comparison(hover) -> None:
     """With the design, the onboard observer runs on the log: the simulation logged its
     estimate, so the replay (same law, same inputs) must reproduce it once the different
     start is forgotten (the log has no position before the first frame; the simulator
-    started from the true one): after 0.5 s within 1e-6 of the x3 swing per channel."""
+    started from the true one): after 1.5 s within 1e-6 of the x3 swing per channel (y's
+    observer, the slowest, still carries 1e-6 N of the start at 0.5 s; 2e-15 N at 1.5 s)."""
     r, ident = hover
     from aerobat.design.law.state import block
 
     logged = r.xhat[:, block("x3")]
     assert ident.observer_x3 is not None
-    late = r.t >= 0.5
+    late = r.t >= 1.5
     swing = np.ptp(r.x3[late], axis=0)
     assert np.all(np.abs(ident.observer_x3[late] - logged[late]).max(axis=0) <= 1e-6 * np.maximum(swing, 1e-6))
 

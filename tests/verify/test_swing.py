@@ -104,8 +104,8 @@ def test_the_damper_holds_the_swing_that_grows_without_it(separated) -> None:
     second, 5.1 deg in the last, so the test asks for 10x. With K_roll = 15 1/s, K_yaw = 1 1/s
     and K_pitch = 1 1/s (the default spec; docs/design.md, "Swing damper") it stays near the sensors' noise: measured at most 0.28 deg
     in any second after the first, 0.15 deg in the last; the hover meets the 5 mm target
-    (measured 3.36 mm, against 3.52 mm without) with less of the lift at its limit (27 % of
-    the periods against 35 %)."""
+    (measured 3.36 mm, against 3.52 mm without, with the earlier default position loops at
+    4 rad/s) with less of the lift at its limit (27 % of the periods against 35 %)."""
     model, design = separated
     scenario = load_scenario("hover")
     free = Simulator.build(model, with_swing_damper(design, 0.0, 0.0, 0.0)).run(scenario)
@@ -124,12 +124,14 @@ def test_the_damper_holds_the_swing_that_grows_without_it(separated) -> None:
 
 @pytest.mark.slow
 def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
-    """hover, 60 s, default preset, K_roll = 15 1/s and K_yaw = 1 1/s. Without the pitch
-    channel Aerobat's pitch swing at half the gait frequency grows once the roll swing is
-    held (its peak relative pitch about the mean, wingbeat included: 15.3 deg in the first
-    10 s, 29.6 deg in the last); with K_pitch = 1 1/s it is left with the wingbeat's (13.5 deg
-    in the first 10 s, 9.6 deg in the last) and the hover is better after the first 20 s
-    (1.2 mm RMS, measured; the first 10 s carry the start-up, 7.7 mm on x)."""
+    """hover, 60 s, default preset, K_roll = 15 1/s and K_yaw = 1 1/s, with and without the
+    pitch channel. Aerobat's peak relative pitch about its mean (wingbeat included) in the
+    last 10 s: 9.3 deg with K_pitch = 1 1/s against 11.0 deg without, both below the first
+    10 s (12.7 and 14.0 deg), and the hover after 20 s 1.13 mm against 1.24 mm RMS
+    (measured). With the position loops at 4 rad/s (the earlier default) the half-gait
+    pitch swing grew without the pitch channel, 15.3 deg in the first 10 s to 29.6 deg in
+    the last (docs/design.md, "Swing damper"); at 3 rad/s it no longer grows, and the
+    channel still takes a sixth off it."""
     model, design = separated
     scenario = dataclasses.replace(load_scenario("hover"), duration=60.0)
     runs = {}
@@ -142,13 +144,16 @@ def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
         w = t < 10 if first else t >= 50
         return float(np.degrees(np.abs(p[w] - p[t > 1].mean()).max()))
 
-    assert pitch_peak(runs[0.0], first=False) > 1.5 * pitch_peak(runs[0.0], first=True)
-    assert pitch_peak(runs[1.0], first=False) < pitch_peak(runs[1.0], first=True)
-    assert pitch_peak(runs[1.0], first=False) < 0.5 * pitch_peak(runs[0.0], first=False)
-    r = runs[1.0]
-    late = r.t >= 20.0
-    e = r.x1[late, :3] - r.ref[late, :3]
-    assert np.sqrt(np.mean(np.sum(e**2, axis=1))) < 2e-3
+    def rms_after_20s(r) -> float:
+        late = r.t >= 20.0
+        e = r.x1[late, :3] - r.ref[late, :3]
+        return float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
+
+    for r in runs.values():
+        assert pitch_peak(r, first=False) < pitch_peak(r, first=True)
+        assert rms_after_20s(r) < 2e-3
+    assert pitch_peak(runs[1.0], first=False) < 0.95 * pitch_peak(runs[0.0], first=False)
+    assert rms_after_20s(runs[1.0]) < rms_after_20s(runs[0.0])
 
 
 def test_codegen_exports_a_design_with_the_swing_damper_on(paper_model, paper_design) -> None:
