@@ -155,8 +155,8 @@ class DesignSpec:
     swing_damping_pitch: float = documented(
         "the same for the pitch acceleration reference and Aerobat's relative pitch rate, the measured pitch "
         "first notched at the gait frequency and its second and third harmonics (Aerobat's wingbeat pitching is "
-        "forced, not a swing; 0: off). Default 1: it holds the pitch swing at half the gait frequency that "
-        "appears once the roll swing is held (docs/design.md, 'Swing damper')",
+        "forced, not a swing; 0: off). Default 1: it takes a sixth off Aerobat's pitch swing at half the gait "
+        "frequency, which grew without it with the position loops at 4 rad/s (docs/design.md, 'Swing damper')",
         "1/s",
         Range(0),
         default=1.0,
