@@ -22,7 +22,6 @@ the model and the design it comes from.
 
 from __future__ import annotations
 
-import itertools
 import json
 import re
 from dataclasses import dataclass
@@ -39,6 +38,7 @@ from aerobat.codegen.casadi_c import GeneratedC, float_literal, generate, in_pla
 from aerobat.design.artefacts import Design
 from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
 from aerobat.design.law import swing as sw
+from aerobat.design.law.ops import shared_function
 from aerobat.design.law.state import block
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
@@ -244,15 +244,8 @@ def pre_and_integrate(law: OnboardLaw) -> ca.Function:
     fewer in aerobat_thrust (the integral's expression is unchanged)."""
     xhat, ref = law.thrust_pre.sx_in()
     outs = [*law.thrust_pre.call([xhat, ref]), law.integrate.call([xhat, ref])[0]]
-    sizes = [int(o.numel()) for o in outs]
-    joined = ca.cse(ca.vertcat(*outs))
-    cuts = np.cumsum([0, *sizes])
-    return ca.Function(
-        "aerobat_gen_thrust_pre",
-        [xhat, ref],
-        [joined[int(a) : int(b)] for a, b in itertools.pairwise(cuts)],
-        law.thrust_pre.name_in(),
-        [*law.thrust_pre.name_out(), "xint_next"],
+    return shared_function(
+        "aerobat_gen_thrust_pre", [xhat, ref], outs, law.thrust_pre.name_in(), [*law.thrust_pre.name_out(), "xint_next"]
     )
 
 

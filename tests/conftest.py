@@ -102,11 +102,3 @@ def paper_component(paper_model: Model, paper_design: Design, tmp_path_factory: 
     folder = tmp_path_factory.mktemp("firmware")
     write_component(comp, folder)
     return comp, folder
-
-
-@pytest.fixture(scope="session")
-def separated(paper_model: Model, paper_design: Design) -> tuple[Model, Design]:
-    """(model, design) of the default preset, whose hang is unstable (separated flow, added
-    mass, the rubber's own band damping), with the default spec (the swing damper on);
-    tests/verify/test_swing.py and tests/codegen/test_swing_c.py change its gains in copies."""
-    return paper_model, paper_design

@@ -118,6 +118,7 @@ import numpy as np
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model
 from aerobat.design.law.allocation import BoundedAllocation, allocate_bounded
 from aerobat.design.law.observe import build_observe
+from aerobat.design.law.ops import shared_function
 from aerobat.design.law.parameters import (
     STATUS_DT_OUT_OF_RANGE,
     STATUS_ESTIMATE_CLAMPED,
@@ -220,12 +221,10 @@ def build_onboard_law(es: ExtendedStateModel, params: OnboardParameters) -> Onbo
     xn, st_o = observe(xhat, uk, yk, vk, dtk)
     xi = block("xint")
     xn = ca.vertcat(xn[: xi.start], t.integrate(xhat, ref), xn[xi.stop :])  # the integral: thrust's update
-    out_k = ca.cse(ca.vertcat(uk, xn, st_o + st_t))  # thrust and observe share subexpressions
-    nu_k = uk.numel()
-    tick = ca.Function(
+    tick = shared_function(  # thrust and observe share subexpressions
         "aerobat_tick",
         [xhat, ref, yk, vk, dtk],
-        [out_k[:nu_k], out_k[nu_k : nu_k + NX], out_k[nu_k + NX]],
+        [uk, xn, st_o + st_t],
         ["xhat", "ref", "y", "valid", "dt"],
         ["u", "xhat_next", "status"],
     )

@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 
 from aerobat.design.extended_state import ExtendedStateModel
-from aerobat.design.law.ops import wrap
+from aerobat.design.law.ops import shared_function, wrap
 from aerobat.design.law.parameters import (
     STATUS_DT_OUT_OF_RANGE,
     STATUS_ESTIMATE_CLAMPED,
@@ -109,12 +109,10 @@ def build_observe(es: ExtendedStateModel, P: OnboardParameters) -> ca.Function:
         + STATUS_ESTIMATE_CLAMPED * (moved != 0)
         + STATUS_INNOVATION_LIMITED * (n_kept < NG - 0.5)
     )
-    out_o = ca.cse(ca.vertcat(xn, status_o))
-    observe = ca.Function(
+    return shared_function(
         "aerobat_observe",
         [xhat, u_in, y, valid, dt],
-        [out_o[:NX], out_o[NX]],
+        [xn, status_o],
         ["xhat", "u", "y", "valid", "dt"],
         ["xhat_next", "status"],
     )
-    return observe

@@ -1,12 +1,25 @@
 """Elementwise CasADi operations the onboard law shares (angle wrapping, finiteness, sine
-and cosine on the clamped angles)."""
+and cosine on the clamped angles), and its functions' one CSE pass over all outputs."""
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import casadi as ca
 import numpy as np
+
+
+def shared_function(
+    name: str, inputs: list[Any], outputs: list[Any], names_in: list[str], names_out: list[str]
+) -> ca.Function:
+    """The Function ``name`` of ``outputs`` with one CSE pass over all of them (their
+    common subexpressions computed once), each output a dense column of its own size."""
+    sizes = [int(o.numel()) for o in outputs]
+    joined = ca.cse(ca.vertcat(*outputs))
+    cuts = np.cumsum([0, *sizes])
+    parts = [joined[int(a) : int(b)] for a, b in itertools.pairwise(cuts)]
+    return ca.Function(name, inputs, parts, names_in, names_out)
 
 
 def wrap(a: Any) -> Any:

@@ -13,7 +13,7 @@ import numpy as np
 from aerobat.design.controller import Structure
 from aerobat.design.extended_state import ExtendedStateModel
 from aerobat.design.law.allocation import BoundedAllocation, flat
-from aerobat.design.law.ops import odd, odd_polynomial, sin_cos, wrap
+from aerobat.design.law.ops import odd, odd_polynomial, shared_function, sin_cos, wrap
 from aerobat.design.law.parameters import STATUS_THRUST_FALLBACK, YAW_REFERENCE_RANGE, OnboardParameters
 from aerobat.design.law.state import NG, NX, unpack
 from aerobat.design.simplify import rotation
@@ -146,51 +146,42 @@ def build_thrust(es: ExtendedStateModel, P: OnboardParameters) -> ThrustFunction
     done0 = 1 - yaw_ok * (1 - done0)
     n_u, n_r = P.W.shape[1], len(rows)
     # one CSE pass (g_1 and g_3 share the trigonometry)
-    pre_out = ca.cse(ca.vertcat(f0, free0, ws, done0, ok, set_index(free0)))
-    pre = ca.Function(
+    pre = shared_function(
         "aerobat_thrust_pre",
         [xhat, ref],
-        [pre_out[:n_u], pre_out[n_u : 2 * n_u], pre_out[2 * n_u : 2 * n_u + n_r], *(pre_out[k] for k in (-3, -2, -1))],
+        [f0, free0, ws, done0, ok, set_index(free0)],
         ["xhat", "ref"],
         ["f", "free", "ws", "done", "ok", "set"],
     )
     f_s, free_s, ws_s = ca.SX.sym("f", n_u), ca.SX.sym("free", n_u), ca.SX.sym("ws", n_r)
     m_s = ca.SX.sym("m", n_u * n_r)
     f1, free1, done1 = alloc.step(f_s, free_s, ws_s, m_s)
-    step_out = ca.cse(ca.vertcat(f1, free1, done1, set_index(free1)))
-    step = ca.Function(
+    step = shared_function(
         "aerobat_thrust_step",
         [f_s, free_s, ws_s, m_s],
-        [step_out[:n_u], step_out[n_u : 2 * n_u], step_out[2 * n_u], step_out[2 * n_u + 1]],
+        [f1, free1, done1, set_index(free1)],
         ["f", "free", "ws", "m"],
         ["f_next", "free_next", "done", "set_next"],
     )
     # the step as the firmware runs it: solve, then block or release (a branch in C)
     d_s, c_s = ca.SX.sym("d", n_u), ca.SX.sym("c", n_u)
     d1, c1, viol1 = alloc.solve(f_s, free_s, ws_s, m_s)
-    solve_out = ca.cse(ca.vertcat(d1, c1, viol1))
-    solve = ca.Function(
-        "aerobat_thrust_solve",
-        [f_s, free_s, ws_s, m_s],
-        [solve_out[:n_u], solve_out[n_u : 2 * n_u], solve_out[2 * n_u]],
-        ["f", "free", "ws", "m"],
-        ["d", "c", "viol"],
+    solve = shared_function(
+        "aerobat_thrust_solve", [f_s, free_s, ws_s, m_s], [d1, c1, viol1], ["f", "free", "ws", "m"], ["d", "c", "viol"]
     )
     fb, freeb = alloc.block(f_s, free_s, d_s, c_s)
-    block_out = ca.cse(ca.vertcat(fb, freeb, set_index(freeb)))
-    block = ca.Function(
+    block = shared_function(
         "aerobat_thrust_block",
         [f_s, free_s, d_s, c_s],
-        [block_out[:n_u], block_out[n_u : 2 * n_u], block_out[2 * n_u]],
+        [fb, freeb, set_index(freeb)],
         ["f", "free", "d", "c"],
         ["f_next", "free_next", "set_next"],
     )
     freer, release_any = alloc.release(f_s, free_s, d_s)
-    release_out = ca.cse(ca.vertcat(freer, 1 - release_any, set_index(freer)))
-    release = ca.Function(
+    release = shared_function(
         "aerobat_thrust_release",
         [f_s, free_s, d_s],
-        [release_out[:n_u], release_out[n_u], release_out[n_u + 1]],
+        [freer, 1 - release_any, set_index(freer)],
         ["f", "free", "d"],
         ["free_next", "done", "set_next"],
     )

@@ -194,7 +194,7 @@ def test_the_sanitized_fuzz_feeds_the_damper_bad_angles(damped, tmp_path) -> Non
 
 
 @pytest.mark.slow
-def test_the_c_flies_the_default_preset_with_the_damper_as_the_python_law(separated) -> None:
+def test_the_c_flies_the_default_preset_with_the_damper_as_the_python_law(paper_model, paper_design) -> None:
     """hover, 3 s, default preset, K = 15, 1, 1: the generated C (law and aerobat_swing)
     against the Python law with the NumPy damper. The thrusts within the SIL limit of the
     test vectors, 1e-4 N (tests/codegen/test_codegen.py; measured 6.0e-7 N over the 3 s:
@@ -203,7 +203,7 @@ def test_the_c_flies_the_default_preset_with_the_damper_as_the_python_law(separa
     from aerobat.verify.scenario import load_scenario
     from aerobat.verify.simulate import Simulator
 
-    model, design = separated
+    model, design = paper_model, paper_design
     design = with_swing_damper(design, *GAINS)
     sim = Simulator.build(model, design)
     c = CController.from_law(model, design, sim.law)

@@ -28,15 +28,9 @@ def free_body_trim(model: Model):
 
 
 @pytest.fixture(scope="module")
-def separated_model(paper_model: Model) -> Model:
-    """The default preset: separated flow, added mass, the rubber's own band damping."""
-    return paper_model
-
-
-@pytest.fixture(scope="module")
-def separated(separated_model: Model):
-    trim = free_body_trim(separated_model)
-    return trim, held_guard_floquet(separated_model, trim)
+def separated(paper_model: Model):
+    trim = free_body_trim(paper_model)
+    return trim, held_guard_floquet(paper_model, trim)
 
 
 def test_rubber_damping_alone_leaves_the_roll_swing_unstable(separated) -> None:
@@ -48,11 +42,11 @@ def test_rubber_damping_alone_leaves_the_roll_swing_unstable(separated) -> None:
     assert "UNSTABLE" in fl.summary() and fl.doubling_cycles is not None
 
 
-def test_multiplier_is_the_growth_of_a_perturbation(separated_model: Model, separated) -> None:
+def test_multiplier_is_the_growth_of_a_perturbation(paper_model: Model, separated) -> None:
     """Second derivation: perturb the orbit and integrate; the deviation grows by the
     largest |mu| per cycle once the faster-decaying modes have died out."""
     trim, fl = separated
-    f, _ = held_guard_dynamics(separated_model, trim, fl.frequency)
+    f, _ = held_guard_dynamics(paper_model, trim, fl.frequency)
     n_steps, cycles = 400, 60
     run = rk4_accumulate(f, 1.0 / (fl.frequency * n_steps), cycles * n_steps, "run", "step")
     roll = co.BODY.index(co.INDEX["body_roll"])
@@ -67,9 +61,9 @@ def test_multiplier_is_the_growth_of_a_perturbation(separated_model: Model, sepa
     assert rate == pytest.approx(fl.spectral_radius, abs=0.004)
 
 
-def test_lateral_damping_above_the_threshold_stabilises(separated_model: Model) -> None:
+def test_lateral_damping_above_the_threshold_stabilises(paper_model: Model) -> None:
     """docs/model.md: the swing needs about 5.4 mN s/m of lateral band damping; 10 mN s/m is stable."""
-    cfg = separated_model.config
+    cfg = paper_model.config
     damped = dataclasses.replace(cfg, bands=tuple(dataclasses.replace(b, lateral_damping=0.01) for b in cfg.bands))
     model = derive(damped)
     fl = held_guard_floquet(model, free_body_trim(model))

@@ -98,7 +98,7 @@ def swing_peaks(r) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_the_damper_holds_the_swing_that_grows_without_it(separated) -> None:
+def test_the_damper_holds_the_swing_that_grows_without_it(paper_model, paper_design) -> None:
     """hover, 20 s, default preset. Without the damper (its gains 0) the swing grows
     at the held-guard rate, 0.18 1/s (ln 1.033 x 5.5 Hz): measured 0.22 deg in the second
     second, 5.1 deg in the last, so the test asks for 10x. With K_roll = 15 1/s, K_yaw = 1 1/s
@@ -106,7 +106,7 @@ def test_the_damper_holds_the_swing_that_grows_without_it(separated) -> None:
     in any second after the first, 0.15 deg in the last; the hover meets the 5 mm target
     (measured 3.36 mm, against 3.52 mm without, with the earlier default position loops at
     4 rad/s) with less of the lift at its limit (27 % of the periods against 35 %)."""
-    model, design = separated
+    model, design = paper_model, paper_design
     scenario = load_scenario("hover")
     free = Simulator.build(model, with_swing_damper(design, 0.0, 0.0, 0.0)).run(scenario)
     damped_design = design
@@ -123,7 +123,7 @@ def test_the_damper_holds_the_swing_that_grows_without_it(separated) -> None:
 
 
 @pytest.mark.slow
-def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
+def test_damping_pitch_too_holds_the_half_gait_pitch_swing(paper_model, paper_design) -> None:
     """hover, 60 s, default preset, K_roll = 15 1/s and K_yaw = 1 1/s, with and without the
     pitch channel. Aerobat's peak relative pitch about its mean (wingbeat included) in the
     last 10 s: 9.3 deg with K_pitch = 1 1/s against 11.0 deg without, both below the first
@@ -132,7 +132,7 @@ def test_damping_pitch_too_holds_the_half_gait_pitch_swing(separated) -> None:
     pitch swing grew without the pitch channel, 15.3 deg in the first 10 s to 29.6 deg in
     the last (docs/design.md, "Swing damper"); at 3 rad/s it no longer grows, and the
     channel still takes a sixth off it."""
-    model, design = separated
+    model, design = paper_model, paper_design
     scenario = dataclasses.replace(load_scenario("hover"), duration=60.0)
     runs = {}
     for k_pitch in (0.0, 1.0):
