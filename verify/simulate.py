@@ -379,7 +379,7 @@ def run(
     step = FastCall(sim.step)
     p = (perturbation or Perturbation()).vector(len(cfg.thrusters), len(cfg.bands), sim.physical)
     forcing = np.asarray(scenario.forcing.vector() if scenario.forcing else NO_FORCING, float)
-    damper = _damper_of(controller, sim.design)  # None: the law without it (the default)
+    damper = _damper_of(controller, sim.design)  # None: the law without it (every gain 0)
     swing_cols = [co.FREE.index(co.INDEX[name]) for name in SWING_MEASURED]
     SW = np.zeros((n, len(swing_cols)))  # Aerobat's true relative roll, pitch, yaw (its markers)
     for k in range(n):

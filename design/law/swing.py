@@ -1,4 +1,4 @@
-"""The swing damper (an option of the design, off by default): the guard damps Aerobat's swing
+"""The swing damper (an option of the design, on by default: 15, 1, 1 1/s): the guard damps Aerobat's swing
 in its bands by moving, as a hand damps a pendulum (docs/design.md, "Swing damper").
 
 Aerobat's pose is relative to the guard's mount, so a guard roll acceleration alpha_g enters
