@@ -364,6 +364,55 @@ def discrete_candidates(
     return out
 
 
+def analyze_discrete(
+    spec: ChannelSpec, gains: ObserverGains, solver: Solver = Solver.CLARABEL, lambdas: np.ndarray | None = None
+) -> Certificate:
+    """The tightest invariant ellipsoid for *given* discrete gains (P only): the
+    S-procedure LMIs of :func:`discrete_candidates` with L fixed, without the disk (the
+    poles are those of the gains; the re-check reads them). Linear in P and gamma at each
+    lambda, smaller and better conditioned than the synthesis: the repair of a synthesis
+    point a hair outside its LMI, as :func:`analyze_continuous` is in continuous time.
+
+    ``lambdas``: contraction factors to try (default: a line search of 1 - lambda from
+    1e-3 to 0.98, log scale)."""
+    if gains.Ts is None:
+        raise ValueError("gains: discrete gains with their sample time Ts needed")
+    Ts = gains.Ts
+    w = spec.bandwidth
+    S = spec.scale
+    Lt = (gains.L * S[0] / S).reshape(3, 1)  # the synthesis' P^-1 Y
+    Acl = discretize(CHAIN, w * Ts) - Lt @ C1
+    if not np.abs(np.linalg.eigvals(Acl)).max() < 1:
+        raise SynthesisError(f"gains {gains.L.tolist()}: discrete error dynamics not stable")
+    box = disturbance_box(spec, Ts) / S
+    v_s = spec.noise_bound / S[0]
+    P = cp.Variable((3, 3), symmetric=True)
+    gamma = cp.Variable()
+    lam = cp.Parameter(nonneg=True)
+    cons = [P >> 1e-9 * np.eye(3), cp.bmat([[cp.reshape(gamma, (1, 1), order="F"), E3.T], [E3, P]]) >> 0]
+    z31, z13 = np.zeros((3, 1)), np.zeros((1, 3))
+    for s2 in (1, -1):
+        for s3 in (1, -1):
+            for sv in (1, -1) if v_s > 0 else (0,):
+                col = P @ ((box * np.array([1, s2, s3])).reshape(3, 1) + sv * v_s * Lt)
+                lmi = cp.bmat(
+                    [[lam * P, z31, Acl.T @ P], [z13, cp.reshape(1 - lam, (1, 1), order="F"), col.T], [P @ Acl, col, P]]
+                )
+                cons.append(_sym(lmi) >> 0)
+    prob = cp.Problem(cp.Minimize(gamma), cons)
+    # lambda >= rho(Acl)^2 is necessary (the (1, 3) block): search 1 - lambda below it
+    hi = min(0.98, 1.0 - float(np.abs(np.linalg.eigvals(Acl)).max()) ** 2)
+    results, _ = _sweep(prob, lam, gamma, P, None, solver, lambdas, (min(1e-3, hi / 2), hi, lambda x: 1.0 - x))
+    Sinv = np.diag(1.0 / S)
+    solutions = [(l_k, Sinv @ Pt @ Sinv, st) for _, l_k, Pt, _, st in results]
+    solutions = [x for x in solutions if np.all(np.diag(np.linalg.inv(x[1])) > 0)]
+    if not solutions:
+        raise SynthesisError("discrete analysis LMI infeasible for every contraction factor tried")
+    l_best, P_un, status = solutions[0]
+    bounds = np.sqrt(np.diag(np.linalg.inv(P_un)))
+    return Certificate(P_un, l_best, float(bounds[2]), bounds, tuple(sorted(set(spec.r_range))), solver.value, status)
+
+
 def decay_lmi_feasible(Acl: np.ndarray, alpha: float, solver: Solver = Solver.CLARABEL) -> bool:
     """Is there P >= I with Acl^T P + P Acl + alpha P <= -I? (alpha-stability LMI; its
     feasibility boundary is alpha = 2 min(-Re eig(Acl)), Chilali & Gahinet 1996)."""

@@ -32,7 +32,7 @@ from aerobat.design.bounds import BoundsError, DisturbanceBound, DisturbanceMeth
 from aerobat.design.certificate import recheck
 from aerobat.design.controller import closed_loop_eigs, pd_gains_lqr, structure_for_rank
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model
-from aerobat.design.lmi import analyze_continuous, discrete_candidates, synthesize_continuous
+from aerobat.design.lmi import analyze_continuous, analyze_discrete, discrete_candidates, synthesize_continuous
 from aerobat.design.observer import (
     Certificate,
     ChannelSpec,
@@ -270,9 +270,13 @@ def _rechecked_discrete(cs: ChannelSpec, spec: DesignSpec) -> tuple[ObserverGain
     :func:`aerobat.design.lmi.discrete_candidates`). When the solver's disk constraint is
     off by more than the reader's tolerance on every solution (a badly scaled channel), the
     synthesis is repeated with the disk 0.1 % and then 0.5 % smaller: a tighter disk is
-    still inside the spec's."""
+    still inside the spec's. When no certificate of the solver re-checks (a channel whose
+    solutions all lie a hair outside their LMI), the gains within the disk get the
+    analysis certificate, P re-solved with L fixed (:func:`aerobat.design.lmi.analyze_discrete`),
+    best first: repaired, never accepted."""
     Phi = discretize(cs.A, spec.sample_time)
     first: SynthesisError | None = None
+    repairable: list[ObserverGains] = []  # in the disk, their certificate a hair outside its LMI
     for shrink in (1.0, 0.999, 0.995):
         for gains, cert in discrete_candidates(cs, spec.sample_time, spec.disk_radius * shrink):
             z = float(np.abs(np.linalg.eigvals(Phi - np.outer(gains.L, [1, 0, 0]))).max())
@@ -285,6 +289,13 @@ def _rechecked_discrete(cs: ChannelSpec, spec: DesignSpec) -> tuple[ObserverGain
                 return gains, recheck(cs, gains, cert)
             except SynthesisError as e:
                 first = first or e
+            repairable.append(gains)
+    # the analysis certificate of the same gains (P re-solved with L fixed), best first
+    for gains in repairable:
+        try:
+            return gains, recheck(cs, gains, analyze_discrete(cs, gains))
+        except SynthesisError:
+            continue
     assert first is not None
     raise first
 
