@@ -11,6 +11,7 @@ what the certificates cover (:mod:`aerobat.design.simplify`).
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -45,7 +46,7 @@ from aerobat.design.observer import (
     noise_gains,
     worst_case_peak,
 )
-from aerobat.design.simplify import GCheck, GErrors, check_g, measure_g, simplified_g
+from aerobat.design.simplify import SIMPLIFIED, GCheck, GErrors, check_g, measure_g, simplified_g, verdicts
 from aerobat.design.spec import DesignSpec
 from aerobat.design.trim import HoverTrim, hover_trim, refine_free_body
 from aerobat.symbolic import coordinates as co
@@ -144,9 +145,7 @@ def g_check(bounds: Bounds, spec: DesignSpec, specs: list[ChannelSpec] | None = 
         raise BoundsError(
             "bounds.json has no g_simplified (it was written before the simplified g): re-run `aerobat bounds`"
         )
-    peak = bounds.G.peak
     g3 = bounds.g3
-    ident = [peak[j] + g3.coupling[j] * max(peak[k] for k in co.guard_same_kind(j)) for j in range(co.NG)]
     return check_g(
         bounds.g_errors,
         spec.law_g,
@@ -154,9 +153,37 @@ def g_check(bounds: Bounds, spec: DesignSpec, specs: list[ChannelSpec] | None = 
         g3.r_max,
         g3.coupling,
         [cs.G_bar for cs in specs],
-        ident,
+        _identified_G(bounds),
         spec.inertia_uncertainty,
     )
+
+
+def _identified_G(bounds: Bounds) -> list[float]:
+    """Per channel the identified |G| peak with the coupling folded in (as
+    :func:`channel_spec` folds it into G_bar, without the margin and the floor)."""
+    peak, g3 = bounds.G.peak, bounds.g3
+    return [peak[j] + g3.coupling[j] * max(peak[k] for k in co.guard_same_kind(j)) for j in range(co.NG)]
+
+
+def widened_specs(bounds: Bounds, spec: DesignSpec, specs: list[ChannelSpec], check: GCheck) -> list[ChannelSpec]:
+    """The channels' design data with the G bound widened where the simplified g fails its
+    check by the extra disturbance rate alone (spec ``law_g_uncovered = "widen"``): G_bar
+    = G_margin (G identified + extra rate / r_max), so that the margin r_max (G_bar - G
+    identified) covers the extra rate with the spec's margin on it. The observer is then
+    designed for the wider bound (its certified error grows with it) and the law
+    evaluates the simplified g there. Channels that pass, or fail on anything else, are
+    unchanged (docs/observer.md, "Simplified g in the firmware")."""
+    if spec.law_g != SIMPLIFIED or spec.law_g_uncovered != "widen":
+        return specs
+    others = verdicts(dataclasses.replace(check, extra_rate=[0.0] * co.NG))
+    ident = _identified_G(bounds)
+    out = []
+    for j, cs in enumerate(specs):
+        if check.verdict[j] != "pass" and others[j] == "pass":
+            need = spec.G_margin * (ident[j] + check.extra_rate[j] / check.r_max[j])
+            cs = dataclasses.replace(cs, G_bar=max(cs.G_bar, need))
+        out.append(cs)
+    return out
 
 
 def channel_spec(bounds: Bounds, j: int, spec: DesignSpec) -> ChannelSpec:
@@ -217,7 +244,9 @@ def run_design(bounds: Bounds, spec: DesignSpec) -> Design:
     """
     channels = []
     specs = [channel_spec(bounds, j, spec) for j in range(len(bounds.channels))]
-    law_g = g_check(bounds, spec, specs)
+    G_from_bounds = [cs.G_bar for cs in specs]
+    specs = widened_specs(bounds, spec, specs, g_check(bounds, spec, specs))
+    law_g = dataclasses.replace(g_check(bounds, spec, specs), G_bar_from_bounds=G_from_bounds)
     for j, name in enumerate(bounds.channels):
         cs = specs[j]
         with warnings.catch_warnings():

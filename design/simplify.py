@@ -310,7 +310,10 @@ class GCheck:
     widens it) against r_min, r_max; g3_coupling against the coupling folded into G_bar;
     extra_rate against extra_rate_budget = r_max (G_bar - G identified) [N/s, N m/s];
     verdict: ``"pass"`` or ``"fail: "`` and what falls outside; envelope: how it was
-    measured (:attr:`GErrors.method`).
+    measured (:attr:`GErrors.method`); G_bar_from_bounds: per channel the G bound from
+    the bounds before the design widened it (spec ``law_g_uncovered``; the design's
+    G_bar, in each observer channel's spec, is larger where it was widened; None: a file
+    written before the widening).
     """
 
     law: str
@@ -327,6 +330,7 @@ class GCheck:
     extra_rate_budget: list[float]
     verdict: list[str]
     envelope: str
+    G_bar_from_bounds: list[float] | None = None
 
 
 #: relative slack of the comparisons (the measured and the certified numbers come from

@@ -106,6 +106,15 @@ class DesignSpec:
         OneOf("simplified", "exact"),
         default="simplified",
     )
+    law_g_uncovered: str = documented(
+        "what a channel does whose simplified g the certificate does not cover by its extra disturbance rate "
+        "alone (law_g = 'simplified'): 'widen', its G bound widened to G_margin x (identified |G| + extra rate / "
+        "r_max) and the observer designed for it (design.json's law_g records the bound before), or 'exact', "
+        "the exact rows kept at the bound from the bounds",
+        "",
+        OneOf("widen", "exact"),
+        default="widen",
+    )
     rate_envelope: tuple[float, float, float] = documented(
         "hover envelope |d eta/dt| of the guard's roll, pitch and yaw rates over which the simplified g is "
         "checked, with the tilt box and acceleration_envelope",

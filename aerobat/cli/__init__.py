@@ -154,6 +154,12 @@ def _design(bounds: Bounds, spec: DesignSpec, out: Path) -> Design:
         for ch, v in zip(d.channels, d.law_g.verdict, strict=True):
             if v != "pass":
                 print(f"  {ch}: exact g kept, the simplified one would {v}")
+        for ch, g0 in zip(d.observer, d.law_g.G_bar_from_bounds or [], strict=False):
+            if ch.spec.G_bar > g0:
+                print(
+                    f"  {ch.channel}: G bound widened {g0:.4g} -> {ch.spec.G_bar:.4g} to cover the simplified g's "
+                    f"extra disturbance rate (spec law_g_uncovered = 'widen'; its certified error grows with it)"
+                )
     print(f"wrote {out / 'design.json'}")
     return d
 

@@ -188,6 +188,13 @@ class Design(JsonArtefact):
                 )
         controller = ControllerDesign.from_json(f.table("controller"))
         law_g = _law_g(f.table("law_g"), spec.law_g) if "law_g" in f.data else None
+        if law_g is not None and law_g.G_bar_from_bounds is not None:
+            for ch, g0 in zip(observer, law_g.G_bar_from_bounds, strict=True):
+                if not ch.spec.G_bar >= g0 * (1 - 1e-12):
+                    raise ArtefactError(
+                        f"{source}: observer {ch.channel!r}: spec.G_bar = {ch.spec.G_bar!r} below "
+                        f"law_g.G_bar_from_bounds = {g0!r}: the design may widen the bounds' G, never narrow it"
+                    )
         f.finish()
         for t, ch in zip(tables, observer, strict=True):
             check_channel(ch, spec.disk_radius, source, t.path)
@@ -213,6 +220,7 @@ def _law_g(f: Fields, law: str) -> GCheck:
         extra_rate_budget=list(f.numbers("extra_rate_budget", n, lo=0.0)),
         verdict=list(f.texts("verdict", n)),
         envelope=f.text("envelope"),
+        G_bar_from_bounds=list(f.numbers("G_bar_from_bounds", n, lo=0.0)) if "G_bar_from_bounds" in f.data else None,
     )
     if c.law != law:
         raise f.refuse("law", c.law, f"must be the spec's law_g = {law!r}")

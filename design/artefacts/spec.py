@@ -15,6 +15,7 @@ from aerobat.errors import ArtefactError, ConfigError
 #: integral action and no swing damper (docs/design.md, "Pipeline and artefacts")
 ADDED_FIELDS: dict[str, Any] = {
     "law_g": "exact",
+    "law_g_uncovered": "exact",
     "rate_envelope": (0.2, 0.6, 0.2),
     "acceleration_envelope": (10.0, 30.0, 10.0),
     "integral_rate": 0.0,

@@ -283,8 +283,9 @@ def test_load_refuses_a_wrong_schema_version_and_bad_bounds(tmp_path: Path, caps
         ("extra_rate", lambda v: [*v[:3], 10.0, *v[4:]], "law_g.verdict = "),
         ("uses", lambda v: ["simplified"] * 3 + ["exact"] * 3, "law_g.uses = "),
         ("law", lambda v: "exact", "law_g.law = 'exact': must be the spec's law_g = 'simplified'"),
+        ("G_bar_from_bounds", lambda v: [2 * g for g in v], "the design may widen the bounds' G, never narrow it"),
     ],
-    ids=["rate-past-its-margin", "uses", "law"],
+    ids=["rate-past-its-margin", "uses", "law", "narrowed-G"],
 )
 def test_a_tampered_g_check_is_refused(paper_design, key: str, change: Any, message: str) -> None:
     """design.json's law_g is re-computed on load: a verdict that does not follow from the

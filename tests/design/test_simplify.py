@@ -13,7 +13,7 @@ from aerobat.design.bounds import g3_range
 from aerobat.design.extended_state import extended_state_model
 from aerobat.design.law import OnboardParameters
 from aerobat.design.law.observe import build_observe
-from aerobat.design.pipeline import g_check, simplified_g_errors
+from aerobat.design.pipeline import channel_spec, g_check, simplified_g_errors, widened_specs
 from aerobat.design.simplify import (
     EXACT,
     PRUNE,
@@ -24,6 +24,8 @@ from aerobat.design.simplify import (
     measure_g,
     prune,
     simplified_g,
+    uses_of,
+    verdicts,
 )
 from aerobat.design.spec import DesignSpec
 from aerobat.symbolic import coordinates as co
@@ -141,32 +143,58 @@ def _check_with(paper_bounds, errors, **spec):
     return g_check(dataclasses.replace(paper_bounds, g_errors=errors), DesignSpec(**spec))
 
 
-def test_the_default_preset_check_keeps_the_exact_rows_where_the_margin_is_thin(paper_bounds, paper_design, es) -> None:
-    """The default spec's check: x, y, z and pitch pass and are simplified. Roll and yaw
-    fail by their extra rate: the symmetric gait gives them no disturbance (|G| ~ 1e-13),
-    so their G bound is the coupling alone, a thin margin that the simplified g's error
-    over the default rate and acceleration envelope exceeds; the design keeps their exact
-    rows and says so. At a quarter of the envelope every channel passes (the check follows
-    the envelope, not a fixed answer)."""
-    c = paper_design.law_g
-    assert c is not None and c.law == SIMPLIFIED
-    assert c.verdict[:3] == ["pass"] * 3 and c.verdict[4] == "pass"
-    assert c.verdict[3].startswith("fail: extra rate") and c.verdict[5].startswith("fail: extra rate")
-    assert paper_design.g_uses == (SIMPLIFIED,) * 3 + (EXACT, SIMPLIFIED, EXACT)
-    for j, (e, b) in enumerate(zip(c.extra_rate, c.extra_rate_budget, strict=True)):
-        assert (e <= b) == (c.verdict[j] == "pass")
+def test_the_default_design_widens_the_thin_G_bounds_of_roll_and_yaw(paper_bounds, paper_design, es) -> None:
+    """At the bounds' G, x, y, z and pitch pass and roll and yaw fail by their extra rate
+    alone: the symmetric gait gives them no disturbance (|G| ~ 1e-13), so their G bound is
+    the coupling alone, a thin margin that the simplified g's error over the default rate
+    and acceleration envelope exceeds. The default spec (law_g_uncovered = "widen") then
+    widens those two bounds to G_margin (G identified + extra rate / r_max), the closed
+    form that gives the margin r_max (G_bar - G identified) = G_margin extra rate + (G_margin
+    - 1) r_max G identified, and every channel evaluates the simplified g; with "exact"
+    they keep their exact rows at the bounds' G. At a quarter of the envelope every channel
+    passes without widening (the check follows the envelope, not a fixed answer)."""
+    at_bounds = _check_with(paper_bounds, paper_bounds.g_errors)
+    assert at_bounds.verdict[:3] == ["pass"] * 3 and at_bounds.verdict[4] == "pass"
+    for j in (3, 5):
+        assert at_bounds.verdict[j].startswith("fail: extra rate") and ";" not in at_bounds.verdict[j]
     peak = np.asarray(paper_bounds.G.peak)
     assert np.abs(peak[[3, 5]]).max() < 1e-9 * np.abs(peak).max()
-    assert c == _check_with(paper_bounds, paper_bounds.g_errors)
-    exact = _check_with(paper_bounds, paper_bounds.g_errors, law_g="exact")
-    assert exact.verdict == c.verdict and exact.uses == [EXACT] * 6
-    spec = DesignSpec()
+    c = paper_design.law_g
+    assert c is not None and c.law == SIMPLIFIED and c.verdict == ["pass"] * 6
+    assert paper_design.g_uses == (SIMPLIFIED,) * 6
+    specs = [channel_spec(paper_bounds, j, paper_design.spec) for j in range(6)]
+    assert c.G_bar_from_bounds == [cs.G_bar for cs in specs]
+    spec = paper_design.spec
+    g3 = paper_bounds.g3
+    for j, ch in enumerate(paper_design.observer):
+        if j in (3, 5):
+            ident = peak[j] + g3.coupling[j] * max(peak[k] for k in co.guard_same_kind(j))
+            expected = spec.G_margin * (ident + at_bounds.extra_rate[j] / g3.r_max[j])
+            assert ch.spec.G_bar == pytest.approx(expected, rel=1e-12) and expected > specs[j].G_bar
+            assert c.extra_rate_budget[j] >= spec.G_margin * c.extra_rate[j] * (1 - 1e-12)
+        else:
+            assert ch.spec.G_bar == specs[j].G_bar
+    keep = dataclasses.replace(spec, law_g_uncovered=EXACT)
+    assert widened_specs(paper_bounds, keep, specs, at_bounds) == specs
+    assert uses_of(SIMPLIFIED, at_bounds.verdict) == [SIMPLIFIED] * 3 + [EXACT, SIMPLIFIED, EXACT]
     narrow = dict(
         rate_envelope=tuple(r / 4 for r in spec.rate_envelope),
         acceleration_envelope=tuple(a / 4 for a in spec.acceleration_envelope),
     )
     errors = simplified_g_errors(es, paper_bounds.trim, paper_bounds.G, DesignSpec(**narrow))
     assert _check_with(paper_bounds, errors, **narrow).uses == [SIMPLIFIED] * 6
+
+
+def test_a_channel_failing_on_more_than_its_rate_is_not_widened(paper_bounds) -> None:
+    """Widening the G bound covers an extra disturbance rate, nothing else: a channel whose
+    g_3 ratio also falls outside [r_min, r_max] keeps its bound and its exact rows."""
+    spec = DesignSpec()
+    c = _check_with(paper_bounds, paper_bounds.g_errors)
+    bad = dataclasses.replace(c, g3_ratio_high=[*c.g3_ratio_high[:3], 10.0, *c.g3_ratio_high[4:]])
+    bad = dataclasses.replace(bad, verdict=verdicts(bad))
+    specs = [channel_spec(paper_bounds, j, spec) for j in range(6)]
+    out = widened_specs(paper_bounds, spec, specs, bad)
+    assert out[3] == specs[3] and out[5].G_bar > specs[5].G_bar
 
 
 def test_a_frozen_g2_is_refused(paper_bounds, es, x1_trim) -> None:

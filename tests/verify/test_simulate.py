@@ -108,12 +108,12 @@ def test_hover_stays_inside_the_envelope_of_the_simplified_g(hover_run, paper_de
 
 
 def test_the_simplified_g_hovers_as_the_exact_g(hover_run, paper_model, paper_bounds, paper_design) -> None:
-    """The default law (simplified g on x, y, z and pitch; exact on roll and yaw, where the
-    check refuses it: tests/design/test_simplify.py) against the same design with the exact
-    g on every channel (spec law_g = "exact"): the hover's RMS position and attitude errors
-    within 10 % of each other."""
+    """The default law (simplified g on every channel, roll's and yaw's G bounds widened to
+    cover it: tests/design/test_simplify.py) against the same design with the exact g on
+    every channel (spec law_g = "exact", the bounds' G): the hover's RMS position and
+    attitude errors within 10 % of each other."""
     _, r = hover_run
-    assert paper_design.g_uses == ("simplified",) * 3 + ("exact", "simplified", "exact")
+    assert paper_design.g_uses == ("simplified",) * 6
     spec = dataclasses.replace(paper_design.spec, law_g="exact")
     exact = run_design(paper_bounds, spec)
     assert exact.g_uses == ("exact",) * 6
