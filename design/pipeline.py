@@ -165,6 +165,13 @@ def _identified_G(bounds: Bounds) -> list[float]:
     return [peak[j] + g3.coupling[j] * max(peak[k] for k in co.guard_same_kind(j)) for j in range(co.NG)]
 
 
+def design_specs(bounds: Bounds, spec: DesignSpec) -> list[ChannelSpec]:
+    """The channels' design data the observers are designed for: :func:`channel_spec`
+    per channel, widened where the simplified g needs it (:func:`widened_specs`)."""
+    specs = [channel_spec(bounds, j, spec) for j in range(len(bounds.channels))]
+    return widened_specs(bounds, spec, specs, g_check(bounds, spec, specs))
+
+
 def widened_specs(bounds: Bounds, spec: DesignSpec, specs: list[ChannelSpec], check: GCheck) -> list[ChannelSpec]:
     """The channels' design data with the G bound widened where the simplified g fails its
     check by the extra disturbance rate alone (spec ``law_g_uncovered = "widen"``): G_bar
@@ -243,9 +250,8 @@ def run_design(bounds: Bounds, spec: DesignSpec) -> Design:
         ``bounds`` has no measurement of the simplified g (a bounds.json written before it).
     """
     channels = []
-    specs = [channel_spec(bounds, j, spec) for j in range(len(bounds.channels))]
-    G_from_bounds = [cs.G_bar for cs in specs]
-    specs = widened_specs(bounds, spec, specs, g_check(bounds, spec, specs))
+    specs = design_specs(bounds, spec)
+    G_from_bounds = [channel_spec(bounds, j, spec).G_bar for j in range(len(bounds.channels))]
     law_g = dataclasses.replace(g_check(bounds, spec, specs), G_bar_from_bounds=G_from_bounds)
     for j, name in enumerate(bounds.channels):
         cs = specs[j]

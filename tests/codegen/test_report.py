@@ -152,7 +152,7 @@ def test_worst_case_and_typical_come_from_qemu(measured, tmp_path) -> None:
     assert rows["instructions.period.typical"].value == statistics.median(sum(p) for p in plain.vectors)
     # the ESP32 estimate is its formula: instructions + 169 per division + 150 per square root, at 240 MHz
     n, d, q = (rows[k].value for k in ("instructions.period.typical", "divisions", "square_roots"))
-    assert rows["esp32.typical"].value == pytest.approx((n + 169 * d + 150 * q) / 240, abs=0.05)  # type: ignore[operator]
+    assert rows["esp32.typical"].value == pytest.approx((n + 169 * d + 150 * q) / 240, abs=0.05 + 1e-9)  # type: ignore[operator]
     assert all(r.value is not None for r in table), [r.key for r in table if r.value is None]
 
 

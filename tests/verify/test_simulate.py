@@ -109,14 +109,19 @@ def test_hover_stays_inside_the_envelope_of_the_simplified_g(hover_run, paper_de
 
 def test_the_simplified_g_hovers_as_the_exact_g(hover_run, paper_model, paper_bounds, paper_design) -> None:
     """The default law (simplified g on every channel, roll's and yaw's G bounds widened to
-    cover it: tests/design/test_simplify.py) against the same design with the exact g on
-    every channel (spec law_g = "exact", the bounds' G): the hover's RMS position and
-    attitude errors within 10 % of each other."""
+    cover it: tests/design/test_simplify.py) against the same design, the same gains, with
+    the exact g on every channel: the hover's RMS position and attitude errors within 10 %
+    of each other. And the design made with spec law_g = "exact" (the bounds' G, the
+    narrower roll and yaw observers) hovers within the target too."""
     _, r = hover_run
     assert paper_design.g_uses == ("simplified",) * 6
-    spec = dataclasses.replace(paper_design.spec, law_g="exact")
-    exact = run_design(paper_bounds, spec)
+    assert paper_design.law_g is not None
+    exact = dataclasses.replace(paper_design, law_g=dataclasses.replace(paper_design.law_g, uses=["exact"] * 6))
     assert exact.g_uses == ("exact",) * 6
+    own = run_design(paper_bounds, dataclasses.replace(paper_design.spec, law_g="exact"))
+    assert own.g_uses == ("exact",) * 6
+    m_own = metrics(Simulator.build(paper_model, own).run(load_scenario("hover")), own)
+    assert HOVER_TARGET.met_by(m_own["rms_position_m"], m_own["rms_attitude_rad"])
     r_exact = Simulator.build(paper_model, exact).run(load_scenario("hover"))
     m, m_exact = metrics(r, paper_design), metrics(r_exact, exact)
     for k in ("rms_position_m", "rms_attitude_rad"):
@@ -196,8 +201,8 @@ def test_recover_from_10_cm_and_10_deg_off_with_everything_on(hover_run) -> None
 def test_gust_is_rejected_and_a_lost_run_says_why(hover_run) -> None:
     """The shipped gust (1 m/s along x at 5 s) is rejected: in the second 2-3 s after the
     step the position error is back under the hover bound (measured 1.2 mm). A gust the
-    closed loop cannot take (2 m/s, measured: lost at 10.9 s) stops the run with a message
-    that says when, not with a NaN."""
+    closed loop cannot take (3 m/s, measured: lost at 7.8 s; 2 m/s runs to the end) stops the
+    run with a message that says when, not with a NaN."""
     sim, _ = hover_run
     sc = dataclasses.replace(load_scenario("gust"), duration=8.0)
     r = sim.run(sc)
@@ -205,7 +210,7 @@ def test_gust_is_rejected_and_a_lost_run_says_why(hover_run) -> None:
     w = (r.t >= 7.0) & (r.t < 8.0)
     e = np.linalg.norm(r.x1[w, :3] - r.ref[w, :3], axis=1)
     assert np.sqrt(np.mean(e**2)) <= HOVER_TARGET.rms_position, np.sqrt(np.mean(e**2))
-    strong = dataclasses.replace(sc, duration=12.0, gust=dataclasses.replace(sc.gust, wind=(2.0, 0.0, 0.0)))
+    strong = dataclasses.replace(sc, duration=12.0, gust=dataclasses.replace(sc.gust, wind=(3.0, 0.0, 0.0)))
     with pytest.raises(SimulationError, match=r"scenario 'gust': .* at t = \d"):
         sim.run(strong)
 

@@ -79,7 +79,7 @@ class Identification:
     G [N/s, N m/s] with their posterior standard deviations; ``window`` (N,) bool: the
     samples the statistics use; ``observer_x3`` (N, 6) or None: the onboard observer's
     estimate replayed on the log (with a design); ``model_G_bar`` (6,): the model's bound
-    on |G| per channel (the design's or the model bounds' G_bar); ``model_x3``, ``model_G``
+    on |G| per channel (the design's, or the model bounds' widened as the design widens them); ``model_x3``, ``model_G``
     (N, 6): the model's x_3 along the measured motion and its rate
     (:mod:`aerobat.verify.logs.model_response`); ``thrust_fit_residual`` (6,): the standard
     deviation of the thrust fit's residual [N, N m]; ``gait_frequency`` [Hz]; ``log``: the
@@ -225,12 +225,12 @@ def identify(
     if design is not None:
         trim, model_G_bar = design.trim, np.array([ch.spec.G_bar for ch in design.observer])
     else:
-        from aerobat.design.pipeline import channel_spec, run_bounds
+        from aerobat.design.pipeline import design_specs, run_bounds
 
         say("model bounds (trim and the model's |G|)")
         mb = run_bounds(model, spec)
         trim = mb.trim
-        model_G_bar = np.array([channel_spec(mb, j, spec).G_bar for j in range(co.NG)])
+        model_G_bar = np.array([cs.G_bar for cs in design_specs(mb, spec)])  # as the design widens them
     t = np.asarray(log.t, float)
     y, use = _measurements(log)
     for j in range(co.NG):
