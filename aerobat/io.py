@@ -16,14 +16,30 @@ from typing import Any
 from aerobat.errors import ArtefactError
 
 
+def replaceable_folder(target: str | Path) -> Path:
+    """``target`` as an absolute path if :func:`atomic_folder` can replace it; the current
+    folder or one of its parents cannot be (:class:`~aerobat.errors.ArtefactError`, naming
+    the value). The commands that replace their ``--out`` call it before their work."""
+    path = Path(target).absolute()
+    here = Path.cwd().resolve()
+    if path.resolve() == here or path.resolve() in here.parents:
+        raise ArtefactError(
+            f"output folder {str(target)!r}: it is the current folder or contains it, which cannot be replaced; "
+            "name a folder of its own (for example build/firmware)"
+        )
+    return path
+
+
 @contextlib.contextmanager
 def atomic_folder(target: str | Path) -> Iterator[Path]:
     """Yield a temporary folder beside ``target``; on success it replaces ``target``.
 
     On an exception the temporary folder is removed and ``target`` (if it existed) is
-    left untouched.
+    left untouched. A ``target`` that is the current folder or one of its parents is
+    refused before anything is written (:class:`~aerobat.errors.ArtefactError`): it
+    cannot be replaced while in use.
     """
-    target = Path(target)
+    target = replaceable_folder(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
     try:

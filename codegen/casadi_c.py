@@ -277,11 +277,12 @@ def _body(src: str, name: str) -> str:
     return m.group(0)
 
 
-def in_place_safe(src: str, name: str, arg: int, res: int) -> bool:
+def in_place_safe(src: str, name: str, arg: int, res: int, offset: int = 0) -> bool:
     """Whether generated function ``name`` may write its result ``res`` over its argument
-    ``arg`` (the same array passed as both): in the order of the code, no entry of the
-    argument is read after the same entry of the result was written. CasADi's code reads
-    the arguments into locals as it goes, so the order of the text is the order of the
+    ``arg`` (the same array passed as both; ``offset``: the result's entry k over the
+    argument's entry offset + k): in the order of the code, no entry of the argument is
+    read after the entry of the result over it was written. CasADi's code reads the
+    arguments into locals as it goes, so the order of the text is the order of the
     accesses."""
     access = re.compile(rf"\barg\[{arg}\]\[(\d+)\]|\bres\[{res}\]\[(\d+)\]\s*=(?!=)")
     written: set[int] = set()
@@ -290,7 +291,7 @@ def in_place_safe(src: str, name: str, arg: int, res: int) -> bool:
             if int(m.group(1)) in written:
                 return False
         else:
-            written.add(int(m.group(2)))
+            written.add(offset + int(m.group(2)))
     return True
 
 

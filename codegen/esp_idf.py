@@ -249,6 +249,21 @@ def pre_and_integrate(law: OnboardLaw) -> ca.Function:
     )
 
 
+def observe_without_integral(law: OnboardLaw) -> ca.Function:
+    """``aerobat_gen_observe``: the law's ``observe`` without the integral's entries of
+    xhat_next, which it passes through unchanged (the integral is ``aerobat_thrust``'s,
+    written in place by ``aerobat_gen_thrust_pre``): aerobat_step writes the result over
+    the state, so those entries would be copied onto themselves."""
+    xi = block("xint")
+    if xi.stop != NX:
+        raise ValueError(f"the integral must be the last block of xhat (entries {xi.start}-{xi.stop - 1} of {NX})")
+    args = law.observe.sx_in()
+    xn, status = law.observe.call(args)
+    return shared_function(
+        "aerobat_gen_observe", args, [xn[: xi.start], status], law.observe.name_in(), ["xhat_next", "status"]
+    )
+
+
 def swing_parameters(design: Design, gait_frequency: float) -> dict[str, Any]:
     """The swing damper as the component holds it (manifest.json's ``swing``): whether it
     is on, its gains [1/s], the rate filter's bandwidth [rad/s], the gait frequency [Hz],
@@ -336,7 +351,7 @@ def build_component(
         renamed(law.thrust_block, "aerobat_gen_thrust_block"),
         renamed(law.thrust_release, "aerobat_gen_thrust_release"),
         renamed(law.thrust_post, "aerobat_gen_thrust_post"),
-        renamed(law.observe, "aerobat_gen_observe"),
+        observe_without_integral(law),
     ]
     gen = generate(fns, "aerobat_gen", bnr, float_pass=float_pass)
     p = law.params
@@ -375,8 +390,13 @@ def build_component(
     }
     # aerobat_step passes the state's xhat as the observer's argument and result,
     # aerobat_thrust the clipped optimum c as block's argument and result
-    for fn, a, r in (("aerobat_gen_observe", 0, 0), ("aerobat_gen_thrust_block", 3, 0)):
-        if not in_place_safe(gen.source, fn, a, r):
+    # and aerobat_gen_thrust_pre writes the integral (its result 6) over the state's
+    for fn, a, r, off in (
+        ("aerobat_gen_observe", 0, 0, 0),
+        ("aerobat_gen_thrust_block", 3, 0, 0),
+        ("aerobat_gen_thrust_pre", 0, 6, block("xint").start),
+    ):
+        if not in_place_safe(gen.source, fn, a, r, off):
             raise ValueError(f"{fn} reads its argument {a} after writing its result {r}: extend the template (a copy)")
     gait_frequency = float(model.config.gait.frequency)
     swing = swing_parameters(design, gait_frequency)

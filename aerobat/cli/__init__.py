@@ -260,7 +260,10 @@ def _codegen(
 
 
 def _cmd_codegen(args: argparse.Namespace) -> int:
+    from aerobat.io import replaceable_folder
     from aerobat.symbolic.model import load_model
+
+    replaceable_folder(args.out)  # refused before the work
 
     design = _load_design(args.design)
     _codegen(load_model(args.model), design, args.target, args.out, measure=not args.no_measure)
@@ -268,7 +271,10 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from aerobat.io import replaceable_folder
     from aerobat.symbolic.model import load_model
+
+    replaceable_folder(args.out)  # refused before the work
     from aerobat.verify.scenario import load_scenario
 
     sc = load_scenario(args.scenario)  # bad input is reported before the model is loaded

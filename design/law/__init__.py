@@ -42,7 +42,8 @@ generator exports them as single-precision C):
     discretisation of the chain with the model's accelerations evaluated at the estimate:
     a = g_1 + g_2 u + g_3 xhat_3, xhat_1 += dt xhat_2 + dt^2/2 a, xhat_2 += dt a.
     u is the thrust commanded over the period that ends now. The filter: xbar_3 +=
-    a (xhat_3 - xbar_3), a = dt w_f / (1 + dt w_f) (backward Euler).
+    a (xhat_3 - xbar_3), a = dt w_f / (1 + dt w_f) (backward Euler; by its series where that is
+    within single precision, :func:`~aerobat.design.law.observe.filter_coefficient`).
 
 The g it evaluates (:mod:`aerobat.design.simplify`, chosen by the spec's ``law_g``, recorded
 with its check in design.json's ``law_g``): by default the simplified g on every channel

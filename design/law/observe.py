@@ -32,6 +32,43 @@ FILTER_BOUND = 1.0 - 2.0**-22
 RESTART_MOVE = 1e30
 
 
+#: the largest relative error of the filter coefficient's series (:func:`filter_coefficient`):
+#: 2^-24, the unit roundoff of single precision
+FILTER_SERIES_ERROR = 2.0**-24
+#: the most terms of the series before the division is kept instead
+FILTER_SERIES_TERMS = 12
+
+
+def filter_series_terms(x_max: float) -> int | None:
+    """The number of terms n (even) of a = x - x^2 + x^3 - ... + (-1)^(n+1) x^n, the series of
+    x / (1 + x), that is within :data:`FILTER_SERIES_ERROR` of it relative for 0 <= x <=
+    ``x_max``: the series alternates with decreasing terms for x < 1, so the error after the
+    x^n term is at most x^(n+1), x^n relative to a >= x / 2. None: more than
+    :data:`FILTER_SERIES_TERMS` terms needed (x_max >= about 0.25), or x_max >= 1."""
+    if not 0 <= x_max < 1:
+        return None
+    for n in range(2, FILTER_SERIES_TERMS + 1, 2):
+        if 2 * x_max**n <= FILTER_SERIES_ERROR:
+            return n
+    return None
+
+
+def filter_coefficient(x: ca.SX, x_max: float) -> ca.SX:
+    """The backward-Euler filter coefficient a = x / (1 + x), x = dt w_f in [0, ``x_max``]:
+    the series of :func:`filter_series_terms` in Horner form, x (1 - x (1 - x (...))), no
+    division (a software one of about 170 cycles on the ESP32), where it is within single
+    precision's rounding of the quotient; else the quotient. Ending on a negative term, the
+    series is below the quotient in exact arithmetic, so a stays within the bound of
+    :data:`FILTER_BOUND` that the quotient at x_max meets."""
+    n = filter_series_terms(x_max)
+    if n is None:
+        return x / (1 + x)
+    t: ca.SX = ca.SX(1)
+    for _ in range(n - 1):
+        t = 1 - x * t
+    return x * t
+
+
 def build_observe(es: ExtendedStateModel, P: OnboardParameters) -> ca.Function:
     """The observer (package docstring) from the extended-state model and the parameters.
 
@@ -85,7 +122,7 @@ def build_observe(es: ExtendedStateModel, P: OnboardParameters) -> ca.Function:
             f"dt_max x tilt_filter_bandwidth = {P.dt_max * P.tilt_filter_bandwidth:g}: the filter coefficient "
             f"must stay <= {FILTER_BOUND} (observe.FILTER_BOUND) for the unclamped xbar_3 to stay within its limits"
         )
-    af = h * P.tilt_filter_bandwidth / (1 + h * P.tilt_filter_bandwidth)
+    af = filter_coefficient(h * P.tilt_filter_bandwidth, P.dt_max * P.tilt_filter_bandwidth)
     xbarn = xbar + af * (x3 - xbar)
     nxt = ca.vertcat(x1n, x2n, x3n)
     x3lim = P.x3_limits()

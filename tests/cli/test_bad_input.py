@@ -137,3 +137,29 @@ def test_every_problem_in_a_file_is_listed(tmp_path: Path, capsys: pytest.Captur
     err = capsys.readouterr().err
     for part in ('sample_time = "fast"', "tilt = -1.0", "colour: unknown key", "G_method = 2: must be a string"):
         assert part in err, err
+
+
+def test_the_current_folder_as_output_is_refused_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`aerobat codegen` and `aerobat simulate` replace their output folder atomically,
+    which the current folder (or a parent of it) cannot be: ``--out .`` and ``--out ..``
+    exit 1 naming the value, before the command's work, and leave nothing in the folder."""
+    from aerobat.io import atomic_folder
+
+    work = tmp_path / "here"
+    work.mkdir()
+    (work / "keep.txt").write_text("mine")
+    monkeypatch.chdir(work)
+    for out in (".", ".."):
+        for cmd in (["codegen"], ["simulate", "--scenario", "hover"]):
+            # checked first: the model and design named here do not even exist
+            assert main([*cmd, "--model", "nowhere", "--design", "nothing.json", "--out", out]) == 1
+            err = capsys.readouterr().err
+            assert f"output folder '{out}'" in err and "cannot be replaced" in err, err
+    assert sorted(p.name for p in work.iterdir()) == ["keep.txt"]
+    with pytest.raises(Exception, match="current folder"), atomic_folder(work):
+        raise AssertionError("not reached")
+    with atomic_folder(work / "sub") as tmp:  # a folder of its own is fine
+        (tmp / "a.txt").write_text("x")
+    assert (work / "sub" / "a.txt").read_text() == "x"

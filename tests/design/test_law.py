@@ -21,7 +21,7 @@ from aerobat.design.law import (
     build_onboard_law,
 )
 from aerobat.design.law.allocation import RIDGE, flat
-from aerobat.design.law.observe import FILTER_BOUND
+from aerobat.design.law.observe import FILTER_BOUND, filter_coefficient, filter_series_terms
 from aerobat.design.law.ops import ODD_POLYNOMIAL_ERROR, SIN_COS_ERROR, odd_polynomial, sin_cos, wrap
 from aerobat.design.law.state import block
 from aerobat.design.law.thrust import tilt
@@ -185,9 +185,11 @@ def test_an_estimate_out_of_limits_is_clamped_and_a_non_finite_one_restarts(law,
 
 def test_the_unclamped_low_passed_disturbance_stays_within_its_limits(law) -> None:
     """observe clamps x_1, x_2 and x_3 but not xbar_3 (observe.FILTER_BOUND): its update
-    xbar + a (x_3 - xbar), a = dt w_f / (1 + dt w_f), is a convex combination in exact
+    xbar + a (x_3 - xbar), a = dt w_f / (1 + dt w_f) (its series, observe.filter_coefficient:
+    6 terms at the preset's dt_max w_f = 0.05), is a convex combination in exact
     arithmetic, and in single precision too for a <= FILTER_BOUND. Checked in float32
-    with the generated C's order of operations (a13 = x3 - xbar, a13 = a * a13, xbar + a13)
+    with the generated C's order of operations (a as x (1 - x (1 - ...)), a13 = x3 - xbar,
+    a13 = a * a13, xbar + a13)
     on 10^6 pairs within the limits, the largest dt (dt_max, the largest a) and random dt,
     a third of the pairs at or one float inside the limits; and on the law itself: an
     estimate at its limits (every x_3 and xbar_3 entry at +-l, the other entries at the
@@ -195,8 +197,20 @@ def test_the_unclamped_low_passed_disturbance_stays_within_its_limits(law) -> No
     law, design = law
     P = law.params
     w = np.float32(P.tilt_filter_bandwidth)
-    a_max = np.float32(P.dt_max) * w / (np.float32(1) + np.float32(P.dt_max) * w)
-    assert a_max <= FILTER_BOUND  # about 0.091 on the preset
+    terms = filter_series_terms(P.dt_max * P.tilt_filter_bandwidth)
+    x_max = P.dt_max * P.tilt_filter_bandwidth  # 0.05 on the preset: 6 terms
+    assert terms is not None and 2 * x_max**terms <= 2.0**-24 < 2 * x_max ** (terms - 2)
+
+    def coefficient(x: np.ndarray) -> np.ndarray:
+        t = np.ones_like(x)
+        for _ in range(terms - 1):
+            t = np.float32(1) - x * t
+        return x * t
+
+    a_max = coefficient(np.float32(P.dt_max) * w)
+    exact = P.dt_max * P.tilt_filter_bandwidth / (1 + P.dt_max * P.tilt_filter_bandwidth)
+    assert abs(a_max - exact) <= 2.0**-23 * exact  # the series and float32's rounding of it
+    assert a_max <= FILTER_BOUND  # about 0.048 on the preset
     lim = P.x3_limits().astype(np.float32)
     rng = np.random.default_rng(11)
     n = 10**6
@@ -209,8 +223,8 @@ def test_the_unclamped_low_passed_disturbance_stays_within_its_limits(law) -> No
         pick = rng.integers(3, size=n) == 0
         v[pick] = edges[rng.integers(4, size=n), np.arange(n)][pick]
     h = np.where(rng.integers(2, size=n) == 0, np.float32(P.dt_max), rng.uniform(0, P.dt_max, n)).astype(np.float32)
-    a = (h * w) / (np.float32(1) + h * w)
-    assert a.dtype == np.float32 and np.all(a <= a_max)
+    a = coefficient(h * w)
+    assert a.dtype == np.float32 and np.all(a <= FILTER_BOUND)
     nxt = xbar + a * (x3 - xbar)
     assert nxt.dtype == np.float32
     assert np.all(np.abs(nxt) <= l)
@@ -341,3 +355,19 @@ def test_odd_polynomial_refuses_a_range_that_is_not_positive() -> None:
     for bad in (0.0, -1.0, np.nan, np.inf):
         with pytest.raises(ValueError, match="x_max"):
             odd_polynomial(np.arctan, bad)
+
+
+def test_the_filter_coefficient_series_against_the_quotient() -> None:
+    """observe.filter_coefficient: x / (1 + x) by its alternating series where 2 x_max^n
+    <= 2^-24 (n even; closed form of the series' remainder, at most x^(n+1)), the quotient
+    beyond. Checked on a dense grid against the quotient: relative error <= 2^-24 and the
+    terms the bound gives (6 at 0.05, 8 at 0.1, none at 0.3 or 1)."""
+    assert [filter_series_terms(v) for v in (0.05, 0.1, 0.3, 1.0)] == [6, 8, None, None]
+    x = ca.SX.sym("x")
+    for x_max in (0.05, 0.1, 0.2):
+        f = ca.Function("a", [x], [filter_coefficient(x, x_max)])
+        xs = np.linspace(0, x_max, 20001)
+        a, q = np.array(f(xs)).ravel(), xs / (1 + xs)
+        assert np.all(np.abs(a - q) <= 2.0**-24 * q + 1e-300), x_max
+    f = ca.Function("a", [x], [filter_coefficient(x, 0.3)])
+    assert "/" in str(f.call([x])[0]) or float(f(0.3)) == 0.3 / 1.3

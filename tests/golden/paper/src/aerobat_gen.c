@@ -44,6 +44,7 @@ extern "C" {
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -1256,7 +1257,7 @@ CASADI_SYMBOL_EXPORT int aerobat_gen_thrust_post_work(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* aerobat_gen_observe:(xhat[30],u[6],y[6],valid[6],dt)->(xhat_next[30],status) */
+/* aerobat_gen_observe:(xhat[30],u[6],y[6],valid[6],dt)->(xhat_next[24],status) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -1828,8 +1829,16 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[0][17]=a30;
   a30=2.5F;
   a30=(a30*a03);
-  a03=(a08+a30);
-  a30=(a30/a03);
+  a03=(a08-a30);
+  a03=(a30*a03);
+  a03=(a08-a03);
+  a03=(a30*a03);
+  a03=(a08-a03);
+  a03=(a30*a03);
+  a03=(a08-a03);
+  a03=(a30*a03);
+  a03=(a08-a03);
+  a30=(a30*a03);
   a12=(a12-a47);
   a12=(a30*a12);
   a47=(a47+a12);
@@ -1860,18 +1869,6 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a53=(a53+a30);
   a20=(a20?a53:0);
   res[0][23]=a20;
-  a20=arg[0][24];
-  res[0][24]=a20;
-  a20=arg[0][25];
-  res[0][25]=a20;
-  a20=arg[0][26];
-  res[0][26]=a20;
-  a20=arg[0][27];
-  res[0][27]=a20;
-  a20=arg[0][28];
-  res[0][28]=a20;
-  a20=arg[0][29];
-  res[0][29]=a20;
   a33=(a33+a40);
   a33=(a33+a26);
   a33=(a33+a48);

@@ -107,7 +107,7 @@ uint32_t aerobat_thrust(aerobat_state_t *s, const float ref[AEROBAT_NREF], float
     /* the allocation's iterate and the step's result, swapped after each step (no copy) */
     float f_a[AEROBAT_NU], f_b[AEROBAT_NU], free_a[AEROBAT_NU], free_b[AEROBAT_NU], ws[NR], d[AEROBAT_NU];
     float *f = f_a, *f_next = f_b, *free_ = free_a, *free_next = free_b, *swap;
-    float done = 0.0F, ok = 0.0F, status = 0.0F, set = 0.0F, viol = 0.0F, xint[6];
+    float done = 0.0F, ok = 0.0F, status = 0.0F, set = 0.0F, viol = 0.0F;
     int k;
     /* the law, the wrench, the allocation's clipped unconstrained optimum */
     arg[0] = s->xhat;
@@ -118,9 +118,10 @@ uint32_t aerobat_thrust(aerobat_state_t *s, const float ref[AEROBAT_NREF], float
     res[3] = &done;
     res[4] = &ok;
     res[5] = &set; /* the index of the free set in ALLOC_K: sum of 2^j over the free thrusters j */
-    /* the integral of the position error after this period (into a copy: the generated
-     * function reads s->xhat; written back at the end) */
-    res[6] = xint;
+    /* the integral of the position error after this period, over the current one: the
+     * generated function reads every entry of the integral before it writes it (checked
+     * at generation) */
+    res[6] = &s->xhat[XINT];
     aerobat_gen_thrust_pre(arg, res, 0, w, 0);
     /* at most ALLOC_STEPS active-set steps, until the optimum (done); each step solves
      * with the current set, then either moves to the first limit and fixes that thruster
@@ -163,7 +164,6 @@ uint32_t aerobat_thrust(aerobat_state_t *s, const float ref[AEROBAT_NREF], float
     res[1] = &status;
     aerobat_gen_thrust_post(arg, res, 0, w, 0);
     for (k = 0; k < AEROBAT_NU; ++k) s->u[k] = thrust[k];
-    for (k = 0; k < 6; ++k) s->xhat[XINT + k] = xint[k];
     s->status = (uint32_t)status;
     return s->status;
 }
@@ -187,7 +187,8 @@ uint32_t aerobat_step(aerobat_state_t *s, const float y[AEROBAT_NY], uint32_t va
     arg[3] = valid;
     arg[4] = &dt;
     /* the next estimate over the current one, no copy: the generated function reads every
-     * entry of xhat before it writes that entry of xhat_next (checked at generation) */
+     * entry of xhat before it writes that entry of xhat_next (checked at generation); it
+     * writes all but the integral, which it leaves as it is (aerobat_thrust's) */
     res[0] = s->xhat;
     res[1] = &status;
     aerobat_gen_observe(arg, res, 0, w, 0);
