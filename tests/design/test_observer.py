@@ -242,3 +242,35 @@ def test_a_certificate_that_fails_the_recheck_is_repaired_by_analysis_or_refused
     unstable = ObserverGains(np.array([-1.0, 1.0, 1.0]), "continuous")
     with pytest.raises(SynthesisError):
         _rechecked_continuous(s, unstable, spoiled)
+
+
+def test_the_discrete_analysis_repairs_the_badly_scaled_channel() -> None:
+    """analyze_discrete (P re-solved with the gains fixed) on the badly scaled roll channel
+    above: at the synthesis point's own lambda the synthesis' P is feasible, so the
+    analysis bound is no larger than the synthesis' (to the solver's tolerance); over its
+    line search of lambda its certificate passes the independent re-check for some of the
+    candidates within the disk (the design takes the best of those: a repair, never an
+    unchecked certificate); the others fail it as loudly as the synthesis' did."""
+    from aerobat.design.lmi import analyze_discrete, discrete_candidates
+    from aerobat.design.spec import DesignSpec
+
+    s = ChannelSpec(333.3333, (0.90909, 1.20791), 0.0517768, 50.0, 2.0, 100.0, 0.0035, None)
+    d = DesignSpec()
+    Phi = discretize(s.A, d.sample_time)
+    inside = [
+        (g, c)
+        for g, c in discrete_candidates(s, d.sample_time, d.disk_radius)
+        if np.abs(np.linalg.eigvals(Phi - np.outer(g.L, [1, 0, 0]))).max() <= d.disk_radius
+    ]
+    assert inside
+    repaired = []
+    for gains, cert in inside:
+        same = analyze_discrete(s, gains, lambdas=np.array([cert.alpha]))
+        assert same.bound_e3 <= cert.bound_e3 * (1 + 1e-4)
+        try:
+            repaired.append(recheck(s, gains, analyze_discrete(s, gains)))
+        except SynthesisError:
+            continue
+    assert repaired and all(c.recheck["lmi_min_eig_relative"] >= -1e-6 for c in repaired)
+    with pytest.raises(ValueError, match="discrete gains"):
+        analyze_discrete(s, ObserverGains(inside[0][0].L, "continuous"))
