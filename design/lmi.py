@@ -310,34 +310,13 @@ def discrete_candidates(
     w = spec.bandwidth
     S = spec.scale
     Phi = discretize(CHAIN, w * Ts)
-    box = disturbance_box(spec, Ts) / S
-    v_s = spec.noise_bound / S[0]
     P = cp.Variable((3, 3), symmetric=True)
     Y = cp.Variable((3, 1))
     gamma = cp.Variable()
     lam = cp.Parameter(nonneg=True)
     PAcl = P @ Phi - Y @ C1
-    cons = [P >> 1e-9 * np.eye(3), cp.bmat([[cp.reshape(gamma, (1, 1), order="F"), E3.T], [E3, P]]) >> 0]
-    cons.append(_sym(cp.bmat([[-disk_radius * P, PAcl], [PAcl.T, -disk_radius * P]])) << 0)
-    z31, z13 = np.zeros((3, 1)), np.zeros((1, 3))
-    for s2 in (1, -1):
-        for s3 in (1, -1):
-            wj = (box * np.array([1, s2, s3])).reshape(3, 1)
-            for sv in (1, -1) if v_s > 0 else (0,):
-                col = P @ wj + sv * v_s * Y
-                cons.append(
-                    _sym(
-                        cp.bmat(
-                            [
-                                [lam * P, z31, PAcl.T],
-                                [z13, cp.reshape(1 - lam, (1, 1), order="F"), col.T],
-                                [PAcl, col, P],
-                            ]
-                        )
-                    )
-                    >> 0
-                )
-    prob = cp.Problem(cp.Minimize(gamma), cons)
+    disk = _sym(cp.bmat([[-disk_radius * P, PAcl], [PAcl.T, -disk_radius * P]])) << 0
+    prob = cp.Problem(cp.Minimize(gamma), _discrete_ellipsoid(spec, Ts, P, PAcl, Y, gamma, lam, [disk]))
     # lambda close to 1 matters (slow decay per step): search 1 - lambda on a log scale
     results, statuses = _sweep(prob, lam, gamma, P, Y, solver, lambdas, (1e-3, 0.98, lambda x: 1.0 - x))
     if not results and solver is Solver.CLARABEL and _errored(statuses):
@@ -347,18 +326,12 @@ def discrete_candidates(
             f"discrete observer synthesis infeasible at Ts = {Ts:g} s (solver said {sorted(set(statuses))}); "
             f"the disk |z| <= {disk_radius:g} or the sample time binds"
         )
-    Sinv = np.diag(1.0 / S)
     out = []
     for _, l_k, Pt, Yt, status in results:
         assert Yt is not None
-        L = S * np.linalg.solve(Pt, Yt).ravel() / S[0]
-        P_un = Sinv @ Pt @ Sinv
-        d = np.diag(np.linalg.inv(P_un))
-        if not np.all(d > 0):  # P not positive definite in floating point: no certificate
-            continue
-        bounds = np.sqrt(d)
-        cert = Certificate(P_un, l_k, float(bounds[2]), bounds, tuple(sorted(set(spec.r_range))), solver.value, status)
-        out.append((ObserverGains(L, "discrete", Ts), cert))
+        cert = _discrete_certificate(spec, l_k, Pt, solver, status)
+        if cert is not None:
+            out.append((ObserverGains(S * np.linalg.solve(Pt, Yt).ravel() / S[0], "discrete", Ts), cert))
     if not out:
         raise SynthesisError(f"discrete observer synthesis at Ts = {Ts:g} s: no solution with a positive definite P")
     return out
@@ -373,44 +346,74 @@ def analyze_discrete(
     lambda, smaller and better conditioned than the synthesis: the repair of a synthesis
     point a hair outside its LMI, as :func:`analyze_continuous` is in continuous time.
 
-    ``lambdas``: contraction factors to try (default: a line search of 1 - lambda from
-    1e-3 to 0.98, log scale)."""
+    ``lambdas``: contraction factors to try (default: a line search of 1 - lambda, log
+    scale, below 1 - rho(A_cl)^2, at most 0.98)."""
     if gains.Ts is None:
         raise ValueError("gains: discrete gains with their sample time Ts needed")
-    Ts = gains.Ts
-    w = spec.bandwidth
     S = spec.scale
     Lt = (gains.L * S[0] / S).reshape(3, 1)  # the synthesis' P^-1 Y
-    Acl = discretize(CHAIN, w * Ts) - Lt @ C1
-    if not np.abs(np.linalg.eigvals(Acl)).max() < 1:
+    Acl = discretize(CHAIN, spec.bandwidth * gains.Ts) - Lt @ C1
+    rho = float(np.abs(np.linalg.eigvals(Acl)).max())
+    if not rho < 1:
         raise SynthesisError(f"gains {gains.L.tolist()}: discrete error dynamics not stable")
-    box = disturbance_box(spec, Ts) / S
-    v_s = spec.noise_bound / S[0]
     P = cp.Variable((3, 3), symmetric=True)
     gamma = cp.Variable()
     lam = cp.Parameter(nonneg=True)
+    prob = cp.Problem(cp.Minimize(gamma), _discrete_ellipsoid(spec, gains.Ts, P, P @ Acl, P @ Lt, gamma, lam))
+    # lambda >= rho(Acl)^2 is necessary (the (1, 3) block): search 1 - lambda below it
+    hi = min(0.98, 1.0 - rho**2)
+    results, _ = _sweep(prob, lam, gamma, P, None, solver, lambdas, (min(1e-3, hi / 2), hi, lambda x: 1.0 - x))
+    for _, l_k, Pt, _, status in results:
+        cert = _discrete_certificate(spec, l_k, Pt, solver, status)
+        if cert is not None:
+            return cert
+    raise SynthesisError("discrete analysis LMI infeasible for every contraction factor tried")
+
+
+def _discrete_ellipsoid(
+    spec: ChannelSpec,
+    Ts: float,
+    P: cp.Variable,
+    PAcl: cp.Expression,
+    PL: cp.Expression,
+    gamma: cp.Variable,
+    lam: cp.Parameter,
+    between: list[cp.Constraint] | None = None,
+) -> list[cp.Constraint]:
+    """The discrete certificate's constraints in scaled units (:func:`discrete_candidates`):
+    P > 0, gamma >= (P^-1)_33, then ``between`` (the synthesis' disk: the order the solver
+    sees is kept), then the S-procedure LMI at every vertex of the disturbance box and the
+    noise, with ``PAcl`` = P A_cl and ``PL`` = P L~ (Y in the synthesis)."""
+    S = spec.scale
+    box = disturbance_box(spec, Ts) / S
+    v_s = spec.noise_bound / S[0]
     cons = [P >> 1e-9 * np.eye(3), cp.bmat([[cp.reshape(gamma, (1, 1), order="F"), E3.T], [E3, P]]) >> 0]
+    cons += between or []
     z31, z13 = np.zeros((3, 1)), np.zeros((1, 3))
     for s2 in (1, -1):
         for s3 in (1, -1):
+            wj = (box * np.array([1, s2, s3])).reshape(3, 1)
             for sv in (1, -1) if v_s > 0 else (0,):
-                col = P @ ((box * np.array([1, s2, s3])).reshape(3, 1) + sv * v_s * Lt)
+                col = P @ wj + sv * v_s * PL
                 lmi = cp.bmat(
-                    [[lam * P, z31, Acl.T @ P], [z13, cp.reshape(1 - lam, (1, 1), order="F"), col.T], [P @ Acl, col, P]]
+                    [[lam * P, z31, PAcl.T], [z13, cp.reshape(1 - lam, (1, 1), order="F"), col.T], [PAcl, col, P]]
                 )
                 cons.append(_sym(lmi) >> 0)
-    prob = cp.Problem(cp.Minimize(gamma), cons)
-    # lambda >= rho(Acl)^2 is necessary (the (1, 3) block): search 1 - lambda below it
-    hi = min(0.98, 1.0 - float(np.abs(np.linalg.eigvals(Acl)).max()) ** 2)
-    results, _ = _sweep(prob, lam, gamma, P, None, solver, lambdas, (min(1e-3, hi / 2), hi, lambda x: 1.0 - x))
-    Sinv = np.diag(1.0 / S)
-    solutions = [(l_k, Sinv @ Pt @ Sinv, st) for _, l_k, Pt, _, st in results]
-    solutions = [x for x in solutions if np.all(np.diag(np.linalg.inv(x[1])) > 0)]
-    if not solutions:
-        raise SynthesisError("discrete analysis LMI infeasible for every contraction factor tried")
-    l_best, P_un, status = solutions[0]
-    bounds = np.sqrt(np.diag(np.linalg.inv(P_un)))
-    return Certificate(P_un, l_best, float(bounds[2]), bounds, tuple(sorted(set(spec.r_range))), solver.value, status)
+    return cons
+
+
+def _discrete_certificate(
+    spec: ChannelSpec, lam: float, Pt: np.ndarray, solver: Solver, status: str
+) -> Certificate | None:
+    """The certificate of a scaled solution ``Pt`` (unscaled: e = S e~), None when P is not
+    positive definite in floating point (no certificate)."""
+    Sinv = np.diag(1.0 / spec.scale)
+    P_un = Sinv @ Pt @ Sinv
+    d = np.diag(np.linalg.inv(P_un))
+    if not np.all(d > 0):
+        return None
+    bounds = np.sqrt(d)
+    return Certificate(P_un, lam, float(bounds[2]), bounds, tuple(sorted(set(spec.r_range))), solver.value, status)
 
 
 def decay_lmi_feasible(Acl: np.ndarray, alpha: float, solver: Solver = Solver.CLARABEL) -> bool:

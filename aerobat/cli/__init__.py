@@ -273,9 +273,9 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from aerobat.io import replaceable_folder
     from aerobat.symbolic.model import load_model
+    from aerobat.verify.scenario import load_scenario
 
     replaceable_folder(args.out)  # refused before the work
-    from aerobat.verify.scenario import load_scenario
 
     sc = load_scenario(args.scenario)  # bad input is reported before the model is loaded
     design = _load_design(args.design)
