@@ -304,7 +304,51 @@ def _swing_values(swing: dict[str, Any]) -> dict[str, str]:
         "SWING_NOTCH_B": ", ".join("{" + _floats(n["b"]) + "}" for n in swing["notches"]),
         "SWING_NOTCH_A": ", ".join("{" + _floats(n["a"][1:]) + "}" for n in swing["notches"]),
         "SWING_ANGLE_MAX": float_literal(sw.ANGLE_MAX),
+        "SWING_SECTIONS": swing_sections(swing),
     }
+
+
+def _product(c: float, var: str, first: bool) -> str:
+    """The term c * var of a sum as C with c a float literal: the first one as it is, a
+    later one with its sign folded into the operator (x - (-c) y and x + c y are the same
+    float: negation is exact); None for c = 0 (float32), a term dropped."""
+    lit = float_literal(abs(c)) if not first else float_literal(c)
+    if first:
+        return f"{lit} * {var}"
+    return f" {'-' if c < 0 else '+'} {lit} * {var}"
+
+
+def _section(b: list[float], a: list[float], z: str, x: str, y: str) -> list[str]:
+    """One second-order section (transposed direct form II, a[0] = 1) as straight-line C
+    with its coefficients as literals: the same operations in the same order as the loop
+    over the coefficient arrays (y = b0 x + z0; z0 = b1 x - a1 y + z1; z1 = b2 x - a2 y),
+    a b1 that is 0 in single precision dropped (0 x - a1 y + z1 = -a1 y + z1 exactly for a
+    finite x: the state check below catches the rest)."""
+    b32, a32 = [float(np.float32(v)) for v in b], [float(np.float32(v)) for v in a]
+    if b32[1] == 0:
+        z0 = f"{z}[1]{_product(-a[1], y, False)}"
+    elif b32[1] == a32[1]:  # a notch's b1 = a1: b1 (x - y), one product fewer (and no cancellation)
+        z0 = f"{float_literal(b[1])} * ({x} - {y}) + {z}[1]"
+    else:
+        z0 = f"{_product(b[1], x, True)}{_product(-a[1], y, False)} + {z}[1]"
+    return [
+        f"    const float {y} = {_product(b[0], x, True)} + {z}[0];",
+        f"    {z}[0] = {z0};",
+        f"    {z}[1] = {_product(b[2], x, True)}{_product(-a[2], y, False)};",
+    ]
+
+
+def swing_sections(swing: dict[str, Any]) -> str:
+    """The period's filters of aerobat_swing.c as straight-line C (no loop, no call, the
+    coefficients as literals): the pitch notches in their order, p0 = the pitch angle,
+    p_k the k-th notch's output, then the rate filter on roll, the notched pitch and yaw."""
+    lines = ["    const float p0 = x[1];"]
+    for k, n in enumerate(swing["notches"]):
+        lines += _section(n["b"], n["a"], f"w->notch_z[{k}]", f"p{k}", f"p{k + 1}")
+    rb, ra = swing["rate"]["b"], swing["rate"]["a"]
+    for k, x in enumerate(("x[0]", f"p{len(swing['notches'])}", "x[2]")):
+        lines += _section(rb, ra, f"w->rate_z[{k}]", x, f"v{k}")
+    return "\n".join(lines)
 
 
 def build_component(
