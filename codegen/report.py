@@ -15,7 +15,8 @@ Rows (each with its unit and how it was obtained; ``value`` None with "not measu
 - .text/.data/.bss of the component's objects, Cortex-M4F and Xtensa lx106 at -Os, and
   of the swing damper's object alone;
 - RAM: the state structs (``aerobat_state_t``, ``aerobat_swing_t``) and the work arrays
-  (on the stack); the largest stack frame and ``aerobat_swing``'s (-fstack-usage).
+  (on the stack), and their sum with the larger work array (the entry points run one after
+  the other); the largest stack frame and ``aerobat_swing``'s (-fstack-usage).
 
 :data:`TARGETS` are the budget's limits (benchmarks/codegen.py prints them with PASS/FAIL).
 """
@@ -45,17 +46,20 @@ SWING_SOURCE = "src/aerobat_swing.c"
 #: the README's table sits between these markers (re-written by :func:`update_component`)
 BEGIN, END = "<!-- resources -->", "<!-- /resources -->"
 ENTRIES = ("aerobat_swing", "aerobat_thrust", "aerobat_step", "period")
+#: the law's RAM before the report: its state struct and the larger work array (the
+#: observer's; the entry points run one after the other, so their work arrays are never
+#: live together) [B]
+RAM_BEFORE = 124 + 456
 #: key -> the largest value that meets the budget (docs/design.md, "Performance budget";
-#: RAM and stack: the values of the law before the report, which must not grow)
+#: RAM and stack: the values of the law before the report, which must not grow: RAM as a
+#: whole, the state structs and the larger work array, :data:`RAM_BEFORE`)
 TARGETS: dict[str, float] = {
     "instructions.period.typical": 3000,
     "instructions.period.worst": 4000,
     "esp32.typical": 20.0,
     "text.arm": 12 * 1024,
     "text.xtensa": 24 * 1024,
-    "ram.state": 124,
-    "ram.work_step": 456,
-    "ram.work_thrust": 296,
+    "ram.total": RAM_BEFORE,
     "stack.arm": 648,
 }
 
@@ -275,6 +279,14 @@ def rows(c: Counted, m: Measured | None, reason: str = "not measured: not reques
         ),
         Row(
             "ram.work_step", "RAM: work array of aerobat_step", float(c.work_step_bytes), "B", "on the stack, 4 × sz_w"
+        ),
+        Row(
+            "ram.total",
+            "RAM: state structs + the larger work array",
+            float(c.state_bytes + c.swing_state_bytes + max(c.work_thrust_bytes, c.work_step_bytes)),
+            "B",
+            "aerobat_state_t + aerobat_swing_t + the larger of the two work arrays (the entry points run one "
+            "after the other); the largest stack frame is its own row",
         ),
     ]
 

@@ -36,6 +36,7 @@ KEYS = [
     "ram.swing_state",
     "ram.work_thrust",
     "ram.work_step",
+    "ram.total",
 ]
 
 
@@ -68,6 +69,9 @@ def test_the_manifest_has_every_row_with_its_unit(paper_component) -> None:
             assert isinstance(r["value"], float) and r["value"] >= 0, r
         else:
             assert isinstance(r["value"], float) and r["value"] > 0, r
+    v = {r["key"]: r["value"] for r in rows}
+    # the RAM as a whole: both state structs and the larger work array (never live together)
+    assert v["ram.total"] == v["ram.state"] + v["ram.swing_state"] + max(v["ram.work_thrust"], v["ram.work_step"])
 
 
 def _arm_ops(obj: Path) -> dict[str, dict[str, int]]:
