@@ -83,7 +83,9 @@ Bad input (documented for the firmware, tested):
   1e30). z passes through ``observe``: ``integrate`` clamps it (the firmware's
   ``aerobat_thrust`` runs it before ``aerobat_step``);
 - thrusts are always finite and within [f_min, f_max]: a NaN or infinite entry anywhere in
-  the wrench, or a yaw reference that is not finite or beyond +-``YAW_REFERENCE_RANGE``
+  the wrench, or one beyond :data:`~aerobat.design.law.allocation.WRENCH_LIMIT` (10^6 in
+  the allocation's row-scaled units, about N and N m: a million times what the thrusters
+  can make), or a yaw reference that is not finite or beyond +-``YAW_REFERENCE_RANGE``
   (1000 rad), falls back to the thrusts at the lower limits (status bit 8). Within that
   range the yaw reference is wrapped to [-pi, pi) before the trigonometry.
 

@@ -34,6 +34,15 @@ RIDGE = 1e-10
 #: a fixed thruster is released only when its multiplier, in newtons of z_i past the
 #: bound, exceeds this fraction of its range (single-precision noise stays below it)
 RELEASE_TOLERANCE = 1e-5
+#: the largest entry of the scaled wrench (rows of unit norm: about N and N m) taken as a
+#: request; beyond it, or not finite, the wrench is corrupted (``initial``'s ok = 0, the
+#: caller's fallback). The thrusters reach at most |f|_2 <= |max(|lo|, |hi|)|_2 in every
+#: scaled row (0.72 N on the paper's layout), so a request 10^6 times beyond is no flight
+#: command; and in single precision the table's rows of the fixed thrusters hold entries
+#: of 1/rho = 1e10, so K r stays below 1e17 here, where a wrench of 1e27 overflowed it to
+#: infinity: the steps then ran on NaN, all n of them, and ended at lo without the
+#: fallback's status bit
+WRENCH_LIMIT = 1e6
 
 
 @dataclass(frozen=True)
@@ -47,8 +56,9 @@ class BoundedAllocation:
       optimum (one constant matrix, precomputed: no division), clipped; the clipped
       thrusters start fixed at their bound (one exactly at a bound starts free, at it).
       ``done_0`` when nothing was clipped (the
-      unconstrained optimum is the answer); ``ok`` when the wrench is finite. A
-      non-finite wrench gives ``done_0`` (no step needed) and thrusts within the limits
+      unconstrained optimum is the answer); ``ok`` when every scaled entry of the wrench is
+      within :data:`WRENCH_LIMIT` (finite, and a request). A wrench that is not gives
+      ``done_0`` (no step needed) and thrusts within the limits
       (the clip gives lo for NaN), which the caller replaces by its fallback: it is not
       replaced by zero here (a select per entry of w_s and of the optimum in the C).
     - :meth:`step` (f, free, w_s, K -> f, free, done): one iteration of the active-set
@@ -137,11 +147,11 @@ class BoundedAllocation:
     def initial(self, w: Any) -> tuple[Any, Any, Any, Any, Any]:
         nr = self.A.shape[0]
         ws = w * ca.DM(self.scale)
-        # flags combined by products and sums (exact for 0/1: see step); |x| < 1e30 is
+        # flags combined by products and sums (exact for 0/1: see step); |x| < limit is
         # false for NaN too
-        ok: Any = ca.fabs(ws[0]) < 1e30
+        ok: Any = ca.fabs(ws[0]) < WRENCH_LIMIT
         for k in range(1, nr):
-            ok = ok * (ca.fabs(ws[k]) < 1e30)
+            ok = ok * (ca.fabs(ws[k]) < WRENCH_LIMIT)
         lo, hi = ca.DM(self.lo), ca.DM(self.hi)
         z = ca.DM(self.unconstrained()) @ ws
         f = ca.fmin(ca.fmax(z, lo), hi)

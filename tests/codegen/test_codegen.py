@@ -26,7 +26,7 @@ from aerobat.codegen.casadi_c import (
 )
 from aerobat.codegen.esp_idf import onboard_law
 from aerobat.codegen.sil import SOURCES, STRICT, CController
-from aerobat.design.law import NX
+from aerobat.design.law import NX, STATUS_THRUST_FALLBACK
 from aerobat.symbolic import coordinates as co
 
 
@@ -341,3 +341,33 @@ def test_the_firmware_estimate_stays_within_its_limits(c_controller, paper_model
         assert np.all(x <= lim), (k, np.flatnonzero(x > lim))
         worst = max(worst, float(np.max(x[18:24] / lim[18:24])))
     assert worst > 0.99  # the pushes drove xbar_3 to its limits
+
+
+def test_a_wrench_far_beyond_the_thrusters_falls_back_in_c_as_in_python(
+    c_controller, paper_model, paper_design
+) -> None:
+    """A position reference so far off that the wrench's scaled entries pass
+    allocation.WRENCH_LIMIT (10^6, a million times what the thrusters make): the fallback,
+    all at f_min with status bit 8, in the C and the Python law alike (before the limit
+    both allocated it; and in single precision, wrenches from about 1e27 on, as the fuzz
+    set draws them, overflowed the table's 1/rho rows of the fixed thrusters: all six
+    steps ran on NaN and ended at f_min without the bit). A reference 1 km off (a wrench of
+    about 1e3) is allocated, not a fallback, to the same thrusts in both (the SIL's 1e-4 N)."""
+    law = onboard_law(paper_model, paper_design)
+    c = c_controller
+    t = paper_design.trim
+    xh = np.asarray(law.initial_estimate(np.array(t.q_f)[co.GUARD_IN_FREE], t.x3), float)
+    for off, fallback in ((1e3, False), (1e8, True), (1e28, True)):
+        ref = np.concatenate([np.array(t.q_f)[co.GUARD_IN_FREE], np.zeros(12)])
+        ref[co.GUARD_NAMES.index("guard_z")] += off
+        u_py, st_py = law.thrust(xh, ref)
+        u_py = np.array(u_py).ravel()
+        c.set_xhat(xh)
+        u_c, st_c = c.thrust(ref)
+        assert bool(int(st_py) & STATUS_THRUST_FALLBACK) == fallback == bool(st_c & STATUS_THRUST_FALLBACK), off
+        if fallback:
+            np.testing.assert_array_equal(u_py, law.params.f_min)
+            np.testing.assert_array_equal(u_c, np.float32(law.params.f_min))
+        else:
+            assert np.any(u_py >= law.params.f_max - 1e-9)  # saturated: full lift
+            np.testing.assert_allclose(u_c, u_py, rtol=0, atol=1e-4)

@@ -522,7 +522,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=casadi_fabs(a03);
   a03=(a03<=a36);
   a09=casadi_fabs(a09);
-  a36=1.0e+30F;
+  a36=1000000.0F;
   a09=(a09<a36);
   a27=casadi_fabs(a27);
   a27=(a27<a36);
