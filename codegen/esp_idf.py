@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 
 from aerobat import __version__
-from aerobat.codegen import report
+from aerobat.codegen import allocation_c, report
 from aerobat.codegen.casadi_c import GeneratedC, float_literal, generate, in_place_safe, renamed
 from aerobat.design.artefacts import Design
 from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
@@ -44,8 +44,6 @@ from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
 
 TARGETS = ("esp32", "host")
-#: the generated parts of one allocation step: solve, then block or release
-STEP_PARTS = ("aerobat_gen_thrust_solve", "aerobat_gen_thrust_block", "aerobat_gen_thrust_release")
 
 
 def design_hash(design: Design) -> str:
@@ -239,13 +237,17 @@ def _vectors_header(vec: dict[str, Any], bnr: str, nu: int) -> str:
 
 def pre_and_integrate(law: OnboardLaw) -> ca.Function:
     """``aerobat_gen_thrust_pre``: the law's ``thrust_pre`` with ``integrate``'s output
-    (the position error's integral after the period) as a seventh output, both of
+    (the position error's integral after the period) as its last output, both of
     (xhat, ref): one generated function, the tracking error computed once and one call
-    fewer in aerobat_thrust (the integral's expression is unchanged)."""
+    fewer in aerobat_thrust (the integral's expression is unchanged). The free flags are
+    left out: the C step reads the free set from its index ``set`` (its bits)."""
     xhat, ref = law.thrust_pre.sx_in()
-    outs = [*law.thrust_pre.call([xhat, ref]), law.integrate.call([xhat, ref])[0]]
+    names = law.thrust_pre.name_out()
+    keep = [k for k, name in enumerate(names) if name != "free"]
+    pre = law.thrust_pre.call([xhat, ref])
+    outs = [*(pre[k] for k in keep), law.integrate.call([xhat, ref])[0]]
     return shared_function(
-        "aerobat_gen_thrust_pre", [xhat, ref], outs, law.thrust_pre.name_in(), [*law.thrust_pre.name_out(), "xint_next"]
+        "aerobat_gen_thrust_pre", [xhat, ref], outs, law.thrust_pre.name_in(), [*(names[k] for k in keep), "xint_next"]
     )
 
 
@@ -391,19 +393,17 @@ def build_component(
     bnr = banner(model, design)
     fns = [
         pre_and_integrate(law),
-        renamed(law.thrust_solve, "aerobat_gen_thrust_solve"),
-        renamed(law.thrust_block, "aerobat_gen_thrust_block"),
-        renamed(law.thrust_release, "aerobat_gen_thrust_release"),
         renamed(law.thrust_post, "aerobat_gen_thrust_post"),
         observe_without_integral(law),
     ]
     gen = generate(fns, "aerobat_gen", bnr, float_pass=float_pass)
+    alloc_step = allocation_c.step_c(law.allocation)
     p = law.params
     t = design.trim
     # the work arrays the API passes: what the generated C reports it needs
     work = {name: _c_work(gen.source, name) for name in gen.work}
     w_o = work["aerobat_gen_observe"]
-    thrust_parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post")
+    thrust_parts = ("thrust_pre", "thrust_post")
     w_t = {k: max(work[f"aerobat_gen_{p}"][k] for p in thrust_parts) for k in w_o}
     vals = {
         "BANNER": bnr.rstrip("\n"),
@@ -424,6 +424,7 @@ def build_component(
         "NR": str(law.thrust_pre.size_out(2)[0]),  # the allocation's rows: the size of ws
         "ALLOC_STEPS": str(law.allocation.iterations),
         "ALLOC_K": ",\n".join("    {" + _floats(row) + "}" for row in law.allocation.table()),
+        "ALLOC_STEP": alloc_step,
         "TRIM_POSE": _floats(np.array(t.q_f)[co.GUARD_IN_FREE]),
         "POSE_RANGE": _floats([p.position_range if co.guard_is_position(k) else np.pi for k in range(NG)]),
         "POSITION_RANGE": f"{p.position_range:g}",
@@ -432,13 +433,11 @@ def build_component(
         "F_MIN": _floats(p.f_min),
         "F_MAX": _floats(p.f_max),
     }
-    # aerobat_step passes the state's xhat as the observer's argument and result,
-    # aerobat_thrust the clipped optimum c as block's argument and result
-    # and aerobat_gen_thrust_pre writes the integral (its result 6) over the state's
+    # aerobat_step passes the state's xhat as the observer's argument and result
+    # and aerobat_gen_thrust_pre writes the integral (its result 5) over the state's
     for fn, a, r, off in (
         ("aerobat_gen_observe", 0, 0, 0),
-        ("aerobat_gen_thrust_block", 3, 0, 0),
-        ("aerobat_gen_thrust_pre", 0, 6, block("xint").start),
+        ("aerobat_gen_thrust_pre", 0, 5, block("xint").start),
     ):
         if not in_place_safe(gen.source, fn, a, r, off):
             raise ValueError(f"{fn} reads its argument {a} after writing its result {r}: extend the template (a copy)")
@@ -468,12 +467,11 @@ def build_component(
         "test/arm_icount.h": bnr + _template("arm_icount.h"),
         "test_vectors.json": json.dumps(vec, indent=1) + "\n",
     }
-    # per control period, worst case: the allocation's step (solve, then block or release)
-    # runs allocation_iterations times, the rest once
-    ops = gen.ops
+    # per control period, worst case: the allocation's step runs allocation.iterations
+    # times, the generated functions once
+    ops = {**gen.ops, "alloc_step": allocation_c.operations(alloc_step)}
     per_step = {
-        k: sum(v[k] for n, v in ops.items() if n not in STEP_PARTS)
-        + law.allocation.iterations * (ops["aerobat_gen_thrust_solve"][k] + max(ops[n][k] for n in STEP_PARTS[1:]))
+        k: sum(v[k] for v in gen.ops.values()) + law.allocation.iterations * ops["alloc_step"][k]
         for k in ("divisions", "square_roots")
     }
     manifest = {
@@ -483,7 +481,7 @@ def build_component(
         "target": target,
         "divisions_per_step": per_step["divisions"],
         "square_roots_per_step": per_step["square_roots"],
-        "operations_by_function": gen.ops,
+        "operations_by_function": ops,
         "work": work,
         # CasADi's count of the work scalars, locals of the generated functions (in their stack frames)
         "work_scalars": {name: w["sz_w"] for name, w in gen.work.items()},

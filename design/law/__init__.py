@@ -174,10 +174,6 @@ class OnboardLaw:
     params: OnboardParameters
     # (xhat, ref) -> xint_next: the integral's update, which the firmware's aerobat_thrust runs
     integrate: ca.Function
-    # thrust_step's parts as the firmware runs them (solve, then block or release; thrust.ThrustFunctions)
-    thrust_solve: ca.Function
-    thrust_block: ca.Function
-    thrust_release: ca.Function
 
     def next_estimate(self, xhat: Any, ref: Any, u: Any, y: Any, valid: Any, dt: float) -> tuple[np.ndarray, int]:
         """(xhat_next, observe's status) after a period that commanded ``u``: what the
@@ -231,6 +227,4 @@ def build_onboard_law(es: ExtendedStateModel, params: OnboardParameters) -> Onbo
         ["xhat", "ref", "y", "valid", "dt"],
         ["u", "xhat_next", "status"],
     )
-    return OnboardLaw(
-        thrust, observe, tick, t.pre, t.step, t.post, t.allocation, params, t.integrate, t.solve, t.block, t.release
-    )
+    return OnboardLaw(thrust, observe, tick, t.pre, t.step, t.post, t.allocation, params, t.integrate)

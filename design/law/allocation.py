@@ -167,8 +167,8 @@ class BoundedAllocation:
         """The first part of :meth:`step`: (d, c, viol) with d = z - f (z = K r the
         subspace optimum and the multipliers, ``m`` :meth:`solve_gain` of ``free`` row by
         row, :func:`flat`), c the clip of f + free d and viol 1 when a free thruster's
-        optimum is beyond a limit. The firmware then runs :meth:`block` (viol) or
-        :meth:`release` (not viol), the two halves of the rest of the step."""
+        optimum is beyond a limit. Then :meth:`block` (viol) or :meth:`release` (not
+        viol), the two halves of the rest of the step."""
         A = self.A
         nr, n = A.shape
         lo, hi = ca.DM(self.lo), ca.DM(self.hi)
@@ -249,8 +249,9 @@ class BoundedAllocation:
 
     def step(self, f: Any, free: Any, ws: Any, m: Any) -> tuple[Any, Any, Any]:
         """One active-set step (class docstring; ``m``: :meth:`solve_gain` of ``free``, row
-        by row, :func:`flat`): :meth:`solve`, then :meth:`block` or :meth:`release`, as
-        the firmware runs them (there with a branch, here with selects)."""
+        by row, :func:`flat`): :meth:`solve`, then :meth:`block` or :meth:`release`,
+        selected on viol (the firmware's C, codegen/allocation_c.py, branches instead and
+        computes only what the branch taken reads)."""
         d, c, viol = self.solve(f, free, ws, m)
         f_block, free_block = self.block(f, free, d, c)
         free_release, release_any = self.release(f, free, d)

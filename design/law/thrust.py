@@ -29,12 +29,9 @@ class ThrustFunctions:
     set_next), at most ``allocation.iterations`` times (the firmware stops at ``done``; m:
     the set's solve gain, from ``allocation.table()`` in the firmware, whose row ``set``
     is, sum 2^j free_j: the index comes out of the generated code, no loop over the flags
-    in C); ``post`` (f, ok) -> (u, status). The firmware runs ``step`` as its parts
-    (:meth:`~aerobat.design.law.allocation.BoundedAllocation.solve`, then ``block`` or
-    ``release``): ``solve`` (f, free, ws, m) -> (d, c, viol); when viol, ``block`` (f,
-    free, d, c) -> (f_next, free_next, set_next) (done 0); else ``release`` (f, free, d)
-    -> (free_next, done, set_next) with f_next = c. ``step`` is their composition, with
-    selects on viol (the same numbers).
+    in C); ``post`` (f, ok) -> (u, status). The firmware runs ``step`` as C written for
+    the layout (codegen/allocation_c.py: the same operations, with branches where ``step``
+    selects).
     ``integrate`` (xhat, ref) -> xint_next: the tracking error's integral after this period
     (conditional integration within ``integral_band``, clamped to ``integral_limit``)."""
 
@@ -44,9 +41,6 @@ class ThrustFunctions:
     post: ca.Function
     allocation: BoundedAllocation
     integrate: ca.Function
-    solve: ca.Function
-    block: ca.Function
-    release: ca.Function
 
 
 def set_index(free: ca.SX) -> ca.SX:
@@ -163,28 +157,6 @@ def build_thrust(es: ExtendedStateModel, P: OnboardParameters) -> ThrustFunction
         ["f", "free", "ws", "m"],
         ["f_next", "free_next", "done", "set_next"],
     )
-    # the step as the firmware runs it: solve, then block or release (a branch in C)
-    d_s, c_s = ca.SX.sym("d", n_u), ca.SX.sym("c", n_u)
-    d1, c1, viol1 = alloc.solve(f_s, free_s, ws_s, m_s)
-    solve = shared_function(
-        "aerobat_thrust_solve", [f_s, free_s, ws_s, m_s], [d1, c1, viol1], ["f", "free", "ws", "m"], ["d", "c", "viol"]
-    )
-    fb, freeb = alloc.block(f_s, free_s, d_s, c_s)
-    block = shared_function(
-        "aerobat_thrust_block",
-        [f_s, free_s, d_s, c_s],
-        [fb, freeb, set_index(freeb)],
-        ["f", "free", "d", "c"],
-        ["f_next", "free_next", "set_next"],
-    )
-    freer, release_any = alloc.release(f_s, free_s, d_s)
-    release = shared_function(
-        "aerobat_thrust_release",
-        [f_s, free_s, d_s],
-        [freer, 1 - release_any, set_index(freer)],
-        ["f", "free", "d"],
-        ["free_next", "done", "set_next"],
-    )
     # the solve gain of a free set: the firmware reads it from alloc.table()
     solve_gain = ca.Function("aerobat_thrust_solve_gain", [free_s], [flat(alloc.solve_gain(free_s))])
     ok_s = ca.SX.sym("ok")
@@ -214,4 +186,4 @@ def build_thrust(es: ExtendedStateModel, P: OnboardParameters) -> ThrustFunction
         inside = ca.fabs(e_pos[j]) < P.integral_band
         xint_next[k] = ca.fmin(ca.fmax(xint[k] + ca.if_else(inside, P.Ts * e_pos[j], 0.0), -lim[k]), lim[k])
     integrate = ca.Function("aerobat_integrate", [xhat, ref], [xint_next], ["xhat", "ref"], ["xint_next"])
-    return ThrustFunctions(thrust, pre, step, post, alloc, integrate, solve, block, release)
+    return ThrustFunctions(thrust, pre, step, post, alloc, integrate)

@@ -57,8 +57,7 @@ def test_null_checks_on_arguments_and_results_are_dropped() -> None:
 
 
 def test_in_place_check_finds_a_read_after_the_same_entry_was_written(paper_component) -> None:
-    """aerobat_step passes the state's xhat as the observer's argument and result (and
-    aerobat_thrust the clipped optimum as block's argument and result): safe
+    """aerobat_step passes the state's xhat as the observer's argument and result: safe
     when no entry is read after that entry of the result was written. A read of entry 2
     after res[0][2] was written is found; reads of other entries, or of the same one
     before, are not; the generated observer passes."""
@@ -71,9 +70,6 @@ def test_in_place_check_finds_a_read_after_the_same_entry_was_written(paper_comp
     comp, _ = paper_component
     assert in_place_safe(comp.files["src/aerobat_gen.c"], "aerobat_gen_observe", 0, 0)
     assert "res[0] = s->xhat;" in comp.files["src/aerobat_guard.c"]
-    # and the allocation's block step over the clipped optimum c (its argument 3)
-    assert in_place_safe(comp.files["src/aerobat_gen.c"], "aerobat_gen_thrust_block", 3, 0)
-    assert "arg[3] = f_next;\n            res[0] = f_next;" in comp.files["src/aerobat_guard.c"]
 
 
 def test_the_allocation_bound_and_table_are_what_the_firmware_runs(paper_component, paper_model, paper_design) -> None:
@@ -92,8 +88,8 @@ def test_the_allocation_bound_and_table_are_what_the_firmware_runs(paper_compone
     table = np.array([[float(v.strip().rstrip("F")) for v in r.split(",")] for r in rows])
     np.testing.assert_array_equal(table.astype(np.float32), law.allocation.table().astype(np.float32))
     assert table.shape == (2**n, n * law.thrust_pre.size_out(2)[0])
-    # the row the loop reads is the set index of pre and step, sum 2^j free_j
-    assert "arg[3] = ALLOC_K[(unsigned)set];" in src
+    # the row the step reads is the set index of pre and step, sum 2^j free_j, as bits
+    assert "free_set = (unsigned)set;" in src and "const float *K = ALLOC_K[fr];" in src
     rng = np.random.default_rng(0)
     for case in comp.vectors["cases"][:16]:
         _, free, ws, _, _, idx = (np.array(v).ravel() for v in law.thrust_pre(case["xhat"], case["ref"]))
@@ -295,7 +291,7 @@ def test_the_generated_c_keeps_only_what_the_component_calls(paper_component) ->
     ``*_work`` (read at generation) stay, in the source and the header."""
     comp, _ = paper_component
     src, hdr = comp.files["src/aerobat_gen.c"], comp.files["src/aerobat_gen.h"]
-    parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "observe")
+    parts = ("thrust_pre", "thrust_post", "observe")
     entries = [f"aerobat_gen_{n}" for n in parts]
     exported = re.findall(r"^CASADI_SYMBOL_EXPORT [^\n(]*?\b(\w+)\(", src, re.M)
     assert sorted(exported) == sorted(entries + [f"{e}_work" for e in entries])

@@ -105,35 +105,33 @@ def _c_ops(source: str) -> dict[str, dict[str, int]]:
 
 def test_divisions_and_square_roots_match_an_independent_count(paper_component, tmp_path) -> None:
     """The manifest's counts against the division operators and sqrtf calls of the C text
-    (the allocation step, solve and the larger of block and release, at most ALLOC_STEPS
-    times per period, every other function once: the worst case) and
-    against the FPU instructions of the Cortex-M4F objects: the same square roots, no
-    more divisions (gcc turns a division by a power of two held in a variable into a
-    multiplication, which the C count keeps), none in the hand-written API."""
+    (the allocation's step, alloc_step in aerobat_guard.c, at most ALLOC_STEPS times per
+    period, every generated function once: the worst case) and against the FPU
+    instructions of the Cortex-M4F objects: the same square roots, no more divisions (gcc
+    turns a division by a power of two held in a variable into a multiplication, which the
+    C count keeps); in the hand-written API the step's one division only."""
     comp, folder = paper_component
-    steps = int(re.search(r"#define ALLOC_STEPS (\d+)", comp.files["src/aerobat_guard.c"]).group(1))  # type: ignore[union-attr]
+    guard = comp.files["src/aerobat_guard.c"]
+    steps = int(re.search(r"#define ALLOC_STEPS (\d+)", guard).group(1))  # type: ignore[union-attr]
     rows = {r["key"]: r["value"] for r in json.loads(comp.files["manifest.json"])["resources"]}
     c_ops = _c_ops(comp.files["src/aerobat_gen.c"])
-    parts = ("thrust_pre", "thrust_solve", "thrust_block", "thrust_release", "thrust_post", "observe")
+    parts = ("thrust_pre", "thrust_post", "observe")
     assert set(c_ops) == {f"aerobat_gen_{n}" for n in parts}
-    # a step is solve, then block or release: the worst case takes the larger of the two
-    step = ("aerobat_gen_thrust_solve", "aerobat_gen_thrust_block", "aerobat_gen_thrust_release")
-    per_c = {
-        op: sum(v[op] for fn, v in c_ops.items() if fn not in step)
-        + steps * (c_ops[step[0]][op] + max(c_ops[step[1]][op], c_ops[step[2]][op]))
-        for op in ("div", "sqrt")
-    }
+    start = guard.index("static int alloc_step(")
+    step_body = re.sub(r"/\*.*?\*/", "", guard[start : guard.index("\n}\n", start)], flags=re.S)
+    step_c = {"div": len(re.findall(r"[\w)]\s*/\s*[\w(]", step_body)), "sqrt": len(re.findall(r"\bsqrtf\(", step_body))}
+    assert step_c == {"div": 1, "sqrt": 0}  # the ratio test's alpha
+    per_c = {op: sum(v[op] for v in c_ops.values()) + steps * step_c[op] for op in ("div", "sqrt")}
     assert (rows["divisions"], rows["square_roots"]) == (per_c["div"], per_c["sqrt"]), per_c
     assert rows["divisions"] == comp.divisions_per_step
     require(T.ARM_CC, "arm-none-eabi-objdump")
     rep = T.compile_objects(folder, tmp_path, "arm")
-    gen, *api = (_arm_ops(o) for o in rep.objects)  # aerobat_gen.c, then the hand-written API
-    assert len(api) == 2 and all(v == {"vdiv.f32": 0, "vsqrt.f32": 0} for a in api for v in a.values()), api
-    per = {
-        op: sum(v[op] for fn, v in gen.items() if fn not in step)
-        + steps * (gen[step[0]][op] + max(gen[step[1]][op], gen[step[2]][op]))
-        for op in ("vdiv.f32", "vsqrt.f32")
-    }
+    gen, guard_o, swing_o = (_arm_ops(o) for o in rep.objects)  # aerobat_gen.c, then the hand-written API
+    assert all(v == {"vdiv.f32": 0, "vsqrt.f32": 0} for v in swing_o.values()), swing_o
+    # the step's division, where gcc put alloc_step (inlined into aerobat_thrust or not)
+    api = {op: sum(v[op] for v in guard_o.values()) for op in ("vdiv.f32", "vsqrt.f32")}
+    assert api == {"vdiv.f32": 1, "vsqrt.f32": 0}, guard_o
+    per = {op: sum(v[op] for v in gen.values()) + steps * api[op] for op in ("vdiv.f32", "vsqrt.f32")}
     assert per["vsqrt.f32"] == rows["square_roots"], per
     assert 0 < per["vdiv.f32"] <= rows["divisions"], per
 
