@@ -27,7 +27,7 @@ def packages() -> list[str]:
 setup(
     packages=packages(),
     package_dir=STAGES,
-    # the presets, scenarios, sweep specs, gait data and the C templates (*.in, and the
-    # header copied as it is: arm_icount.h)
-    package_data={"": ["*.toml", "*.csv", "*.md", "*.in", "*.h"]},
+    # the presets, scenarios, sweep specs, gait data, the example logs with their design
+    # and the C templates (*.in, and the header copied as it is: arm_icount.h)
+    package_data={"": ["*.toml", "*.csv", "*.json", "*.md", "*.in", "*.h"]},
 )

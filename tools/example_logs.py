@@ -7,7 +7,10 @@ shortened to ``--duration`` s (2 s) with its default sensors (motion capture at 
 5 ms latency, +-0.3 mm noise; IMU at 500 Hz) plus 2 % of the frames lost at random, flown
 by the generated C (the firmware's law, through the host build of ``aerobat codegen``).
 Motive's default y-up frame, positions in millimetres, quaternions; telemetry in
-microseconds and single precision (what the firmware holds).
+microseconds and single precision (what the firmware holds). The design it was flown with
+is shipped beside them (design.json of that run): the logs replay against it on any
+machine, where the design a pipeline makes may differ in its last digits (the SDP
+solvers' paths differ across CPUs).
 
 Regenerate (after a change of the model, the design or a format):
 
@@ -22,7 +25,7 @@ import tempfile
 from pathlib import Path
 
 OUT = Path(__file__).resolve().parents[1] / "aerobat" / "data" / "example_logs"
-MOCAP, TELEMETRY = "hover_motive.csv", "hover_telemetry.csv"
+MOCAP, TELEMETRY, DESIGN = "hover_motive.csv", "hover_telemetry.csv", "hover_design.json"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
             sim, sc, args.out / MOCAP, args.out / TELEMETRY, loss_probability=0.02, controller=CController(Path(tmp)),
             unit="Millimeters", precision="single", notes=notes,
         )  # fmt: skip
-    for name in (MOCAP, TELEMETRY):
+    design.save(args.out / DESIGN)
+    for name in (MOCAP, TELEMETRY, DESIGN):
         print(f"wrote {args.out / name} ({(args.out / name).stat().st_size / 1e3:.0f} kB)")
     return 0
 

@@ -106,17 +106,28 @@ def test_replay_needs_a_law(session, tmp_path: Path, capsys) -> None:
     assert "--mocap nope.csv: no such file" in capsys.readouterr().err
 
 
-def test_the_shipped_example_logs_replay(session, paper_component, tmp_path: Path, capsys) -> None:
+def test_the_shipped_example_logs_replay(session, paper_model, tmp_path: Path, capsys) -> None:
     """The example pair (aerobat/data/example_logs/, flown by the generated C of the default
-    design) against that design: the Python law and the C both within the tolerance."""
+    design) against the design shipped with it (hover_design.json, the one the telemetry
+    names): the Python law and the C generated from it both within the tolerance."""
     from importlib import resources
+
+    from aerobat.codegen.esp_idf import build_component, write_component
+    from aerobat.design.artefacts import Design
 
     build = session[0]
     logs = resources.files("aerobat.data") / "example_logs"
     m, t = Path(logs / "hover_motive.csv"), Path(logs / "hover_telemetry.csv")
-    for law in (["--model", str(build)], ["--firmware", str(paper_component[1])]):
+    flown = Design.load(Path(logs / "hover_design.json"))
+    head = [ln for ln in t.read_text().splitlines()[:8] if ln.startswith("#")]
+    assert any(ln.startswith(f"# design {flown.digest()}, model ") for ln in head), head  # the design it names
+    logged = tmp_path / "flown"
+    logged.mkdir()
+    flown.save(logged / "design.json")
+    write_component(build_component(paper_model, flown, "host"), tmp_path / "firmware")
+    for law in (["--model", str(build)], ["--firmware", str(tmp_path / "firmware")]):
         out = tmp_path / law[0].strip("-")
-        assert _replay(build, m, t, out, *law) == 0, capsys.readouterr()
+        assert _replay(logged, m, t, out, *law) == 0, capsys.readouterr()
         s = json.loads((out / "replay.json").read_text())
         assert s["rows"] == 1000 and max(v["max_error_N"] for v in s["per_thruster"].values()) < 1e-4
     assert "dropped frames" in capsys.readouterr().out  # the example's lost frames are reported
