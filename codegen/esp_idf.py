@@ -398,6 +398,7 @@ def build_component(
     ]
     gen = generate(fns, "aerobat_gen", bnr, float_pass=float_pass)
     alloc_step = allocation_c.step_c(law.allocation)
+    table = law.allocation.table()
     p = law.params
     t = design.trim
     # the work arrays the API passes: what the generated C reports it needs
@@ -423,7 +424,7 @@ def build_component(
         "VALID_FLAGS": "\n".join(f"    valid[{k}] = (float)((valid_mask >> {k}) & 1u);" for k in range(NG)),
         "NR": str(law.thrust_pre.size_out(2)[0]),  # the allocation's rows: the size of ws
         "ALLOC_STEPS": str(law.allocation.iterations),
-        "ALLOC_K": ",\n".join("    {" + _floats(row) + "}" for row in law.allocation.table()),
+        "ALLOC_K": ",\n".join("    {" + _floats(row) + "}" for row in table),
         "ALLOC_STEP": alloc_step,
         "TRIM_POSE": _floats(np.array(t.q_f)[co.GUARD_IN_FREE]),
         "POSE_RANGE": _floats([p.position_range if co.guard_is_position(k) else np.pi for k in range(NG)]),
@@ -485,6 +486,7 @@ def build_component(
         "work": work,
         # CasADi's count of the work scalars, locals of the generated functions (in their stack frames)
         "work_scalars": {name: w["sz_w"] for name, w in gen.work.items()},
+        "allocation_table_bytes": 4 * table.size,  # ALLOC_K, float
         "nx": NX,
         "nu": p.W.shape[1],
         "sample_time": p.Ts,

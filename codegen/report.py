@@ -13,7 +13,8 @@ Rows (each with its unit and how it was obtained; ``value`` None with "not measu
 - the ESP32 estimate, :func:`esp32_cycles`: M4 instructions + :data:`DIV_CYCLES` per
   division + :data:`SQRT_CYCLES` per square root, at :data:`CLOCK_HZ`;
 - .text/.data/.bss of the component's objects, Cortex-M4F and Xtensa lx106 at -Os, and
-  of the swing damper's object alone;
+  of the swing damper's object alone; the allocation's table, counted (the const data
+  that the .text + .rodata rows hold besides the code);
 - RAM: the state structs (``aerobat_state_t``, ``aerobat_swing_t``) and the work arrays
   (on the stack), and their sum with the larger work array (the entry points run one after
   the other); the largest stack frame and ``aerobat_swing``'s (-fstack-usage).
@@ -88,6 +89,8 @@ class Counted:
     work_thrust_bytes: int
     work_step_bytes: int
     swing_state_bytes: int
+    #: the allocation's table ALLOC_K (const: in .rodata, counted in the .text rows)
+    table_bytes: int
 
 
 def counted(manifest: dict[str, Any]) -> Counted:
@@ -104,6 +107,7 @@ def counted(manifest: dict[str, Any]) -> Counted:
         4 * thrust,
         4 * work["aerobat_gen_observe"]["sz_w"],
         ctypes.sizeof(c_swing_state(len(manifest["swing"]["notches"]))),
+        manifest["allocation_table_bytes"],
     )
 
 
@@ -262,6 +266,13 @@ def rows(c: Counted, m: Measured | None, reason: str = "not measured: not reques
         Row("square_roots", "square roots per period", float(c.square_roots), "count", gen),
         *_esp32_rows(instr, c),
         *_object_rows(m.objects),
+        Row(
+            "rodata.allocation_table",
+            "of the .text + .rodata: the allocation's table ALLOC_K (const data, in flash)",
+            float(c.table_bytes),
+            "B",
+            "counted: a solve gain of n x m floats for each of the 2^n free sets, 4 B each, on both targets",
+        ),
         Row("ram.state", "RAM: state struct aerobat_state_t", float(c.state_bytes), "B", "the caller's, sizeof"),
         Row(
             "ram.swing_state",

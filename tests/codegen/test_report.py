@@ -32,6 +32,7 @@ KEYS = [
     "stack.swing.arm",
     "stack.xtensa",
     "stack.swing.xtensa",
+    "rodata.allocation_table",
     "ram.state",
     "ram.swing_state",
     "ram.work_thrust",
@@ -156,6 +157,21 @@ def test_worst_case_and_typical_come_from_qemu(measured, tmp_path) -> None:
     n, d, q = (rows[k].value for k in ("instructions.period.typical", "divisions", "square_roots"))
     assert rows["esp32.typical"].value == pytest.approx((n + 169 * d + 150 * q) / 240, abs=0.05 + 1e-9)  # type: ignore[operator]
     assert all(r.value is not None for r in table), [r.key for r in table if r.value is None]
+
+
+def test_the_allocation_table_row_is_the_symbol_in_the_objects(measured, tmp_path) -> None:
+    """The counted size of ALLOC_K (2^6 sets x 6 x 5 floats: 7,680 B on the paper's layout)
+    is the size of the symbol in the Cortex-M4F object (arm-none-eabi-nm -S), and within
+    the .text + .rodata row."""
+    folder, table = measured
+    rows = {r.key: r.value for r in table}
+    assert rows["rodata.allocation_table"] == 2**6 * 6 * 5 * 4
+    rep = T.compile_objects(folder, tmp_path, "arm")
+    guard = next(o for o in rep.objects if o.name.startswith("aerobat_guard"))
+    nm = subprocess.run(["arm-none-eabi-nm", "-S", str(guard)], capture_output=True, text=True, check=True).stdout
+    sizes = {ln.split()[-1]: int(ln.split()[1], 16) for ln in nm.splitlines() if len(ln.split()) == 4}
+    assert sizes["ALLOC_K"] == rows["rodata.allocation_table"]
+    assert rows["rodata.allocation_table"] < rows["text.arm"]
 
 
 def test_the_readme_and_manifest_list_the_measured_numbers(measured) -> None:
