@@ -411,6 +411,10 @@ def build_component(
         "BANNER_LINE": bnr.strip().removeprefix("/* ").removesuffix(" */"),
         "NX": str(NX),
         "XINT": str(block("xint").start),
+        "X3": str(block("x3").start),
+        "XBAR3": str(block("xbar3").start),
+        "NG": str(NG),
+        "NREF": str(law.thrust.size_in(1)[0]),  # the reference (r, r', r'')
         "NU": str(p.W.shape[1]),
         "TS": repr(float(p.Ts)),
         "DT_MAX": f"{p.dt_max:g}",

@@ -99,6 +99,21 @@ def test_the_allocation_bound_and_table_are_what_the_firmware_runs(paper_compone
         assert idx_next[0] == sum(2**j for j in range(n) if free_next[j] > 0.5)
 
 
+def test_the_apis_offsets_and_sizes_are_the_laws(paper_component) -> None:
+    """The blocks of x̂ the hand-written API addresses (the disturbance estimate, its
+    low-passed copy, the integral) and the sizes of its pose and reference are filled in
+    from the law's state layout (design/law/state.py), not written in the template."""
+    from aerobat.design.law.state import NG, block
+
+    comp, _ = paper_component
+    guard, header = comp.files["src/aerobat_guard.c"], comp.files["include/aerobat_guard.h"]
+    for name, key in (("X3", "x3"), ("XBAR3", "xbar3"), ("XINT", "xint")):
+        assert re.search(rf"^#define {name} {block(key).start}\b", guard, re.M), name
+    assert re.search(rf"^#define AEROBAT_NY {NG}\b", header, re.M)
+    assert re.search(rf"^#define AEROBAT_NREF {3 * NG}\b", header, re.M)
+    assert "return &s->xhat[X3];" in guard and "s->xhat[XBAR3 + k] = TRIM_X3[k];" in guard
+
+
 def test_init_keeps_out_of_range_pose_entries_out_of_the_estimate(c_controller, paper_design) -> None:
     """aerobat_init: a NaN, infinite or out-of-range entry (|position| > position_range,
     |angle| > pi) takes the trim's pose; the others are taken as given."""

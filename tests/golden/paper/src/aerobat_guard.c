@@ -14,10 +14,12 @@
 #define OBSERVE_SZ_W 0
 #define NR 5                 /* rows of the allocation */
 #define ALLOC_STEPS 6 /* bound on the allocation's active-set steps */
+#define X3 12                   /* first entry of the disturbance estimate in xhat */
+#define XBAR3 18             /* first entry of its low-passed copy */
 #define XINT 24               /* first entry of the position error's integral in xhat */
 
 static const float TRIM_POSE[AEROBAT_NY] = {0.0F, 0.0F, 0.0F, 0.0F, 0.0F, 0.0F};
-static const float TRIM_X3[6] = {-0.004361476F, 1.4223345e-13F, -0.4001066F, -7.631322e-15F, -0.003958682F, -7.597622e-15F};
+static const float TRIM_X3[AEROBAT_NY] = {-0.004361476F, 1.4223345e-13F, -0.4001066F, -7.631322e-15F, -0.003958682F, -7.597622e-15F};
 static const float TRIM_U[AEROBAT_NU] = {0.28149712F, 0.27196068F, 0.26068717F, 0.2719616F, 0.0021623143F, 0.0021991616F};
 /* the allocation's solve gain A^T (A_F A_F^T + rho I)^-1 of every free set F, row by row;
  * row k: thruster j free when bit j of k is set (precomputed at generation) */
@@ -259,8 +261,8 @@ void aerobat_init(aerobat_state_t *s, const float pose[AEROBAT_NY]) {
     int k;
     for (k = 0; k < AEROBAT_NX; ++k) s->xhat[k] = 0.0F;
     for (k = 0; k < AEROBAT_NY; ++k) s->xhat[k] = in_range(pose[k], POSE_RANGE[k]) ? pose[k] : TRIM_POSE[k];
-    for (k = 0; k < 6; ++k) s->xhat[12 + k] = TRIM_X3[k]; /* the disturbance estimate */
-    for (k = 0; k < 6; ++k) s->xhat[18 + k] = TRIM_X3[k]; /* and its low-passed copy */
+    for (k = 0; k < AEROBAT_NY; ++k) s->xhat[X3 + k] = TRIM_X3[k]; /* the disturbance estimate */
+    for (k = 0; k < AEROBAT_NY; ++k) s->xhat[XBAR3 + k] = TRIM_X3[k]; /* and its low-passed copy */
     for (k = 0; k < AEROBAT_NU; ++k) s->u[k] = TRIM_U[k];
     s->status = 0u;
 }
@@ -332,4 +334,4 @@ uint32_t aerobat_step(aerobat_state_t *s, const float y[AEROBAT_NY], uint32_t va
     return s->status;
 }
 
-const float *aerobat_disturbance(const aerobat_state_t *s) { return &s->xhat[12]; }
+const float *aerobat_disturbance(const aerobat_state_t *s) { return &s->xhat[X3]; }
