@@ -92,7 +92,7 @@ class Controller(Protocol):
 
 @dataclass
 class PythonController:
-    """The onboard law through its (compiled) CasADi ``tick``, with the NumPy swing damper
+    """The onboard law through its (compiled) CasADi ``tick``, with the Python (double) swing damper
     of the design (``damper``, None when its gains are 0)."""
 
     law: OnboardLaw
@@ -204,7 +204,7 @@ class Simulator:
 
     def python_controller(self) -> PythonController:
         """The onboard law through CasADi, with the compiled ``tick`` of :meth:`build` and
-        the design's swing damper in NumPy (None when its gains are 0)."""
+        the design's swing damper in Python, in double (None when its gains are 0)."""
         damper = SwingDamper.from_spec(self.design.spec, self.model.config.gait.frequency)
         return PythonController(self.law, self.compiled, damper)
 

@@ -4,7 +4,7 @@ Modules: :mod:`~aerobat.design.law.state` (the estimate's table),
 :mod:`~aerobat.design.law.parameters`, :mod:`~aerobat.design.law.thrust`,
 :mod:`~aerobat.design.law.observe`, :mod:`~aerobat.design.law.allocation`; the g they
 evaluate: :mod:`aerobat.design.simplify`. The design's optional swing damper, which adds to the
-reference in front of the law (in NumPy, and in the component as its own C module
+reference in front of the law (in Python, in double, and in the component as its own C module
 ``aerobat_swing``, not a CasADi Function): :mod:`~aerobat.design.law.swing`.
 
 Two functions, evaluated once per control period T_s (the simulation calls them, the code

@@ -36,7 +36,7 @@ A NaN, infinite or out-of-range angle (beyond :data:`ANGLE_MAX`, pi) is taken as
 frame; :attr:`SwingDamper.status` says which (the ``STATUS_*`` bits).
 
 The filters' coefficients come from one place, :func:`filter_coefficients` (in double):
-:class:`SwingDamper` runs them in NumPy with the Python law, and the code generator writes
+:class:`SwingDamper` runs them in double (Python floats) with the Python law, and the code generator writes
 them as float literals into the component's ``aerobat_swing.c``
 (:mod:`aerobat.codegen.esp_idf`), whose ``aerobat_swing`` the firmware calls on the
 reference before ``aerobat_thrust``. The simulator runs the damper of the controller that
@@ -82,10 +82,11 @@ def spec_gains(spec: DesignSpec) -> dict[str, float]:
     return {k: float(getattr(spec, k)) for k in GAIN_FIELDS}
 
 
-def input_status(angles: np.ndarray, valid: bool) -> int:
+def input_status(angles: np.ndarray | list[float], valid: bool) -> int:
     """The status bits of a frame's input alone: :data:`STATUS_NOT_VALID` without a fresh
     frame, :data:`STATUS_REJECTED` with an angle NaN, infinite or beyond :data:`ANGLE_MAX`."""
-    bad = not bool(np.all(np.abs(np.asarray(angles, float)) <= ANGLE_MAX))  # NaN fails the comparison
+    values = angles if isinstance(angles, list) else np.asarray(angles, float).ravel().tolist()
+    bad = not all(abs(v) <= ANGLE_MAX for v in values)  # NaN fails the comparison
     return (0 if valid else STATUS_NOT_VALID) | (STATUS_REJECTED if bad else 0)
 
 
@@ -144,22 +145,40 @@ def filter_coefficients(bandwidth: float, Ts: float, gait_frequency: float) -> F
 
 @dataclass
 class _Biquad:
-    """One second-order section (transposed direct form II) on a vector of channels."""
+    """One second-order section (transposed direct form II) on a few channels, in Python
+    floats: the operations of the array form in the same order (the same doubles), without
+    NumPy's cost per call, which on three channels was most of the damper's (25 of 31 µs
+    a period)."""
 
-    b: np.ndarray
-    a: np.ndarray
-    z: np.ndarray
+    b: tuple[float, float, float]
+    a: tuple[float, float, float]
+    z: list[list[float]]  # per channel, [z0, z1]
 
-    def start(self, x: np.ndarray, y: np.ndarray) -> None:
+    @staticmethod
+    def of(b: np.ndarray, a: np.ndarray, channels: int) -> _Biquad:
+        """The section (b, a) at rest (zero state) on ``channels`` channels."""
+        bf = (float(b[0]), float(b[1]), float(b[2]))
+        af = (float(a[0]), float(a[1]), float(a[2]))
+        return _Biquad(bf, af, [[0.0, 0.0] for _ in range(channels)])
+
+    def start(self, x: list[float], y: list[float]) -> None:
         """The state of input x held constant with output y."""
-        self.z[:, 1] = self.b[2] * x - self.a[2] * y
-        self.z[:, 0] = self.b[1] * x - self.a[1] * y + self.z[:, 1]
+        _, b1, b2 = self.b
+        _, a1, a2 = self.a
+        for zc, xi, yi in zip(self.z, x, y, strict=True):
+            zc[1] = b2 * xi - a2 * yi
+            zc[0] = b1 * xi - a1 * yi + zc[1]
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        y = self.b[0] * x + self.z[:, 0]
-        self.z[:, 0] = self.b[1] * x - self.a[1] * y + self.z[:, 1]
-        self.z[:, 1] = self.b[2] * x - self.a[2] * y
-        return y
+    def __call__(self, x: list[float]) -> list[float]:
+        b0, b1, b2 = self.b
+        _, a1, a2 = self.a
+        out = []
+        for zc, xi in zip(self.z, x, strict=True):
+            yi = b0 * xi + zc[0]
+            zc[0] = b1 * xi - a1 * yi + zc[1]
+            zc[1] = b2 * xi - a2 * yi
+            out.append(yi)
+        return out
 
 
 @dataclass
@@ -178,8 +197,8 @@ class SwingDamper:
 
     def __post_init__(self) -> None:
         f = filter_coefficients(self.bandwidth, self.Ts, self.gait_frequency)
-        self.rate = _Biquad(*f.rate, np.zeros((len(CHANNELS), 2)))
-        self.notches = tuple(_Biquad(b, a, np.zeros((1, 2))) for b, a in f.notches)
+        self.rate = _Biquad.of(*f.rate, len(CHANNELS))
+        self.notches = tuple(_Biquad.of(b, a, 1) for b, a in f.notches)
 
     @staticmethod
     def from_spec(spec: DesignSpec, gait_frequency: float) -> SwingDamper | None:
@@ -194,12 +213,15 @@ class SwingDamper:
         """One period of the filters: the relative roll, pitch and yaw rates [rad/s] from
         the measured angles [rad] (pitch notched). The first call starts the filters at rest
         on their input (no step from 0)."""
-        x = np.array(angles, float)
+        return np.array(self._rates(np.asarray(angles, float).ravel().tolist()))
+
+    def _rates(self, x: list[float]) -> list[float]:
+        """:meth:`rates` on a list of floats (``x`` is changed: its pitch notched)."""
         p = x[1:2]
         if not self.started:
             for n in self.notches:  # a notch passes a constant unchanged
                 n.start(p, p)
-            self.rate.start(x, np.zeros_like(x))  # a derivative: 0 for a constant
+            self.rate.start(x, [0.0] * len(x))  # a derivative: 0 for a constant
             self.started = True
         for n in self.notches:
             p = n(p)
@@ -217,14 +239,15 @@ class SwingDamper:
         :data:`ANGLE_MAX`, it adds nothing and restarts at rest on the next valid
         measurement: the jump of a measurement after a dropout is not a rate. ``status``
         holds the period's bits (:func:`input_status`, :data:`STATUS_STARTED`)."""
-        self.status = input_status(angles, valid)
+        x = np.asarray(angles, float).ravel().tolist()
+        self.status = input_status(x, valid)
         if self.status:
             self.started = False
             return np.zeros(len(CHANNELS))
         if not self.started:
             self.status |= STATUS_STARTED
-        acc = self.gains * self.rates(angles)
+        acc = [float(g) * v for g, v in zip(self.gains, self._rates(x), strict=True)]
         ng = co.NG
         for j, c in enumerate(CHANNELS):
             ref[2 * ng + c] += acc[j]
-        return acc
+        return np.array(acc)
