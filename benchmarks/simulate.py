@@ -1,7 +1,8 @@
 """Closed-loop simulation speed: simulated seconds per wall second for the `hover`
 scenario (full model + aerodynamics + sensors + discrete onboard law), one process, and
-where the time goes, for each strip-model variant asked for (default: unsteady, the
-preset's default, and separated + added mass). Baseline in the same run: the same loop
+where the time goes, for each strip-model variant asked for (default: unsteady, flown on
+the paper-attached preset, and separated + added mass, the paper preset's default; the
+others on the paper preset: ``FLOWN_ON``). Baseline in the same run: the same loop
 with the plant and the law evaluated by CasADi's virtual machine instead of compiled C.
 Budget: >= 20x real time, compiled (PASS/FAIL per variant).
 
@@ -15,13 +16,18 @@ import dataclasses
 import time
 
 import numpy as np
-from _common import BUDGET_VARIANTS, VARIANTS, model_and_design
+from _common import BUDGET_VARIANTS, PRESET, VARIANTS, model_and_design
 
 from aerobat.errors import AerobatError
 from aerobat.verify.scenario import load_scenario
 from aerobat.verify.simulate import Simulator
 
 RT_TARGET = 20.0  # closed loop: >= 20 simulated s per wall s (compiled)
+#: the preset a variant flies on here, where not the default's: the attached-flow
+#: aerodynamics on the paper preset's level mount and rubber-damped bands loses control in
+#: 0.34 s with its default design (pitch 81 deg, the swing damper on or off; 2026-12-25),
+#: and paper-attached (nose-up mount, its band dampings) is how that model is flown
+FLOWN_ON = {"unsteady": "paper-attached"}
 DEFAULT_VARIANTS = ("unsteady", "separated_added_mass")
 
 
@@ -58,7 +64,7 @@ class Result:
 def measure(variant: str, duration: float, vm_duration: float) -> Result:
     """Derive, design, build (compiled and VM) and run ``hover`` for ``variant``."""
     t0 = time.perf_counter()
-    model, design = model_and_design(variant=variant)
+    model, design = model_and_design(FLOWN_ON.get(variant, PRESET), variant=variant)
     derive_design = time.perf_counter() - t0
     sc = dataclasses.replace(load_scenario("hover"), duration=duration)
     t0 = time.perf_counter()
@@ -85,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     results, broken = [], {}
     for key in args.variants:
-        print(f"[{key}] {VARIANTS[key].label}: derive, bounds, design, build, run ...", flush=True)
+        preset = FLOWN_ON.get(key, PRESET)
+        print(f"[{key}] {VARIANTS[key].label}, preset {preset}: derive, bounds, design, build, run ...", flush=True)
         try:
             r = measure(key, args.duration, args.vm_duration)
         except AerobatError as exc:  # the chain itself failed for this variant: nothing to time
