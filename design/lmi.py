@@ -178,7 +178,9 @@ def synthesize_continuous(
     L_scaled = np.linalg.solve(Pv, Yv).ravel()
     L = L_scaled * w * S / S[0]  # unscale: L_i = L~_i w S_i / S_1
     gains = ObserverGains(L, "continuous")
-    cert = analyze_continuous(spec, gains, solver=solver)
+    # Clarabel first (it falls back to SCS itself): with the gains given the analysis is a
+    # smaller problem, which Clarabel solved on the default preset where it failed the synthesis
+    cert = analyze_continuous(spec, gains)
     return gains, cert
 
 
