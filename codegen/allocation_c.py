@@ -27,12 +27,10 @@ against about 200 here, benchmarks/README.md).
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
-from aerobat.codegen.casadi_c import float_literal
-from aerobat.design.law.allocation import RELEASE_TOLERANCE, BoundedAllocation
+from aerobat.codegen.casadi_c import count_divisions, float_literal
+from aerobat.design.law.allocation import BoundedAllocation
 
 #: the C function's name and signature (the template's loop calls it)
 SIGNATURE = "static int alloc_step(float f[AEROBAT_NU], unsigned *set, const float ws[NR])"
@@ -46,9 +44,7 @@ def step_c(alloc: BoundedAllocation) -> str:
     A = alloc.A
     lo, hi = np.asarray(alloc.lo, float), np.asarray(alloc.hi, float)
     nr, n = A.shape
-    span = hi - lo
-    # the release test of BoundedAllocation.release, its constants in double
-    side, slope, tol = (lo + hi) / span, 2 / span, RELEASE_TOLERANCE * span
+    side, slope, tol = alloc.release_test()
     LO = [float_literal(v) for v in lo]
     HI = [float_literal(v) for v in hi]
 
@@ -69,8 +65,7 @@ def step_c(alloc: BoundedAllocation) -> str:
         "    const float *K = ALLOC_K[fr];",
         "    float " + ", ".join(f"r{j} = ws[{j}]" for j in range(nr)) + ";",
         "    float " + ", ".join(f"z{i} = 0.0F" for i in range(n)) + ";",
-        "    unsigned next = fr;",
-        "    int viol = 0;",
+        "    unsigned next = fr, out = 0u; /* out: the free thrusters whose z is beyond a limit */",
         "    /* r = w_s - A_B f_B: the fixed thrusters' columns */",
     ]
     for i in range(n):
@@ -79,19 +74,17 @@ def step_c(alloc: BoundedAllocation) -> str:
         L.append(f"    if (!(fr & {bit(i)})) {{ {terms} }}")
     L.append("    /* the free thrusters' optimum z = K r, and whether one is beyond a limit */")
     for i in range(n):
-        L.append(f"    if (fr & {bit(i)}) {{ z{i} = {z_row(i)}; viol |= {beyond(i)}; }}")
+        L.append(f"    if (fr & {bit(i)}) {{ z{i} = {z_row(i)}; if {beyond(i)} out |= {bit(i)}; }}")
     L += [
-        "    if (viol) {",
+        "    if (out) {",
         "        /* block: towards z until the first thruster reaches its limit (the smallest",
         "         * |c - f| / |z - f| over those beyond, compared by cross-multiplication) */",
         "        float num = 1.0F, den = 1.0F, alpha;",
         "        float " + ", ".join(f"n{i} = 0.0F, d{i} = 0.0F" for i in range(n)) + ";",
-        "        unsigned out = 0u;",
     ]
     for i in range(n):
         L += [
-            f"        if ((fr & {bit(i)}) && {beyond(i)}) {{",
-            f"            out |= {bit(i)};",
+            f"        if (out & {bit(i)}) {{",
             f"            n{i} = fabsf((z{i} < {LO[i]} ? {LO[i]} : {HI[i]}) - f[{i}]);",
             f"            d{i} = fabsf(z{i} - f[{i}]);",
             f"            if (n{i} * den < num * d{i}) {{ num = n{i}; den = d{i}; }}",
@@ -139,6 +132,5 @@ def step_c(alloc: BoundedAllocation) -> str:
 
 def operations(code: str) -> dict[str, int]:
     """Divisions and square roots of one step (the larger branch: both are counted, only
-    block divides), counted in the C text outside its comments."""
-    body = re.sub(r"/\*.*?\*/", "", code, flags=re.S)
-    return {"divisions": len(re.findall(r"[^/*]/[^/*=]", body)), "square_roots": body.count("sqrtf(")}
+    block divides), counted in the C text as in the generated functions'."""
+    return {"divisions": count_divisions(code), "square_roots": code.count("sqrtf(")}

@@ -64,6 +64,11 @@ def float_literal(x: float) -> str:
     return s + "F"
 
 
+def float_literals(v: Any) -> str:
+    """The entries of ``v`` (any shape, row by row) as :func:`float_literal`, comma-separated."""
+    return ", ".join(float_literal(float(x)) for x in np.asarray(v, float).ravel())
+
+
 def floatify(src: str) -> str:
     """Steps 1-3 of the module docstring on generated C text (comments included: they
     may show double literals, harmlessly rewritten too)."""

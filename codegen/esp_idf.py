@@ -34,7 +34,8 @@ import numpy as np
 
 from aerobat import __version__
 from aerobat.codegen import allocation_c, report
-from aerobat.codegen.casadi_c import GeneratedC, float_literal, generate, in_place_safe, renamed
+from aerobat.codegen.casadi_c import GeneratedC, float_literal, float_literals, generate, in_place_safe, renamed
+from aerobat.codegen.swing_c import swing_parameters, swing_values
 from aerobat.design.artefacts import Design
 from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
 from aerobat.design.law import swing as sw
@@ -94,10 +95,6 @@ def _json_float(v: float) -> float | str:
 def json_floats(values: list[Any]) -> np.ndarray:
     """The inverse of the vectors' encoding: numbers, None (NaN) and "nan"/"inf"/"-inf"."""
     return np.array([np.nan if v is None else float(v) for v in values])
-
-
-def _floats(v: Any) -> str:
-    return ", ".join(float_literal(float(x)) for x in np.asarray(v, float).ravel())
 
 
 @dataclass(frozen=True)
@@ -266,93 +263,6 @@ def observe_without_integral(law: OnboardLaw) -> ca.Function:
     )
 
 
-def swing_parameters(design: Design, gait_frequency: float) -> dict[str, Any]:
-    """The swing damper as the component holds it (manifest.json's ``swing``): whether it
-    is on, its gains [1/s], the rate filter's bandwidth [rad/s], the gait frequency [Hz],
-    the harmonics notched and the sections' (b, a) in double
-    (:func:`aerobat.design.law.swing.filter_coefficients`, the NumPy damper's own)."""
-    spec = design.spec
-    gains = sw.spec_gains(spec)
-    f = sw.filter_coefficients(float(spec.swing_rate_bandwidth), float(design.sample_time), float(gait_frequency))
-    return {
-        "on": any(v > 0 for v in gains.values()),
-        "gains_per_s": gains,
-        "bandwidth_rad_s": float(spec.swing_rate_bandwidth),
-        "gait_frequency_hz": float(gait_frequency),
-        "notch_harmonics": list(sw.NOTCH_HARMONICS),
-        "rate": {"b": f.rate[0].tolist(), "a": f.rate[1].tolist()},
-        "notches": [{"b": b.tolist(), "a": a.tolist()} for b, a in f.notches],
-        "ddref_indices": [2 * NG + c for c in sw.CHANNELS],
-    }
-
-
-def _swing_values(swing: dict[str, Any]) -> dict[str, str]:
-    """The placeholders of aerobat_swing.h.in and .c.in: the coefficients as float literals."""
-    gains = list(swing["gains_per_s"].values())
-    roll, pitch, yaw = swing["ddref_indices"]
-    return {
-        "SWING_ON": "1" if swing["on"] else "0",
-        "SWING_NOTCHES": str(len(swing["notches"])),
-        "SWING_GAIN_ROLL": float_literal(gains[0]),
-        "SWING_GAIN_PITCH": float_literal(gains[1]),
-        "SWING_GAIN_YAW": float_literal(gains[2]),
-        "SWING_BANDWIDTH": float_literal(swing["bandwidth_rad_s"]),
-        "SWING_GAIT_HZ": float_literal(swing["gait_frequency_hz"]),
-        "SWING_DDREF_ROLL": str(roll),
-        "SWING_DDREF_PITCH": str(pitch),
-        "SWING_DDREF_YAW": str(yaw),
-        "SWING_RATE_B": _floats(swing["rate"]["b"]),
-        "SWING_RATE_A": _floats(swing["rate"]["a"][1:]),
-        "SWING_NOTCH_B": ", ".join("{" + _floats(n["b"]) + "}" for n in swing["notches"]),
-        "SWING_NOTCH_A": ", ".join("{" + _floats(n["a"][1:]) + "}" for n in swing["notches"]),
-        "SWING_ANGLE_MAX": float_literal(sw.ANGLE_MAX),
-        "SWING_SECTIONS": swing_sections(swing),
-    }
-
-
-def _product(c: float, var: str, first: bool) -> str:
-    """The term c * var of a sum as C with c a float literal: the first one as it is, a
-    later one with its sign folded into the operator (x - (-c) y and x + c y are the same
-    float: negation is exact); None for c = 0 (float32), a term dropped."""
-    lit = float_literal(abs(c)) if not first else float_literal(c)
-    if first:
-        return f"{lit} * {var}"
-    return f" {'-' if c < 0 else '+'} {lit} * {var}"
-
-
-def _section(b: list[float], a: list[float], z: str, x: str, y: str) -> list[str]:
-    """One second-order section (transposed direct form II, a[0] = 1) as straight-line C
-    with its coefficients as literals: the same operations in the same order as the loop
-    over the coefficient arrays (y = b0 x + z0; z0 = b1 x - a1 y + z1; z1 = b2 x - a2 y),
-    a b1 that is 0 in single precision dropped (0 x - a1 y + z1 = -a1 y + z1 exactly for a
-    finite x: the state check below catches the rest)."""
-    b32, a32 = [float(np.float32(v)) for v in b], [float(np.float32(v)) for v in a]
-    if b32[1] == 0:
-        z0 = f"{z}[1]{_product(-a[1], y, False)}"
-    elif b32[1] == a32[1]:  # a notch's b1 = a1: b1 (x - y), one product fewer (and no cancellation)
-        z0 = f"{float_literal(b[1])} * ({x} - {y}) + {z}[1]"
-    else:
-        z0 = f"{_product(b[1], x, True)}{_product(-a[1], y, False)} + {z}[1]"
-    return [
-        f"    const float {y} = {_product(b[0], x, True)} + {z}[0];",
-        f"    {z}[0] = {z0};",
-        f"    {z}[1] = {_product(b[2], x, True)}{_product(-a[2], y, False)};",
-    ]
-
-
-def swing_sections(swing: dict[str, Any]) -> str:
-    """The period's filters of aerobat_swing.c as straight-line C (no loop, no call, the
-    coefficients as literals): the pitch notches in their order, p0 = the pitch angle,
-    p_k the k-th notch's output, then the rate filter on roll, the notched pitch and yaw."""
-    lines = ["    const float p0 = x[1];"]
-    for k, n in enumerate(swing["notches"]):
-        lines += _section(n["b"], n["a"], f"w->notch_z[{k}]", f"p{k}", f"p{k + 1}")
-    rb, ra = swing["rate"]["b"], swing["rate"]["a"]
-    for k, x in enumerate(("x[0]", f"p{len(swing['notches'])}", "x[2]")):
-        lines += _section(rb, ra, f"w->rate_z[{k}]", x, f"v{k}")
-    return "\n".join(lines)
-
-
 def build_component(
     model: Model,
     design: Design,
@@ -428,15 +338,15 @@ def build_component(
         "VALID_FLAGS": "\n".join(f"    valid[{k}] = (float)((valid_mask >> {k}) & 1u);" for k in range(NG)),
         "NR": str(law.thrust_pre.size_out(2)[0]),  # the allocation's rows: the size of ws
         "ALLOC_STEPS": str(law.allocation.iterations),
-        "ALLOC_K": ",\n".join("    {" + _floats(row) + "}" for row in table),
+        "ALLOC_K": ",\n".join("    {" + float_literals(row) + "}" for row in table),
         "ALLOC_STEP": alloc_step,
-        "TRIM_POSE": _floats(np.array(t.q_f)[co.GUARD_IN_FREE]),
-        "POSE_RANGE": _floats([p.position_range if co.guard_is_position(k) else np.pi for k in range(NG)]),
+        "TRIM_POSE": float_literals(np.array(t.q_f)[co.GUARD_IN_FREE]),
+        "POSE_RANGE": float_literals([p.position_range if co.guard_is_position(k) else np.pi for k in range(NG)]),
         "POSITION_RANGE": f"{p.position_range:g}",
-        "TRIM_X3": _floats(t.x3),
-        "TRIM_U": _floats(t.u),
-        "F_MIN": _floats(p.f_min),
-        "F_MAX": _floats(p.f_max),
+        "TRIM_X3": float_literals(t.x3),
+        "TRIM_U": float_literals(t.u),
+        "F_MIN": float_literals(p.f_min),
+        "F_MAX": float_literals(p.f_max),
     }
     # aerobat_step passes the state's xhat as the observer's argument and result
     # and aerobat_gen_thrust_pre writes the integral (its result 5) over the state's
@@ -448,7 +358,7 @@ def build_component(
             raise ValueError(f"{fn} reads its argument {a} after writing its result {r}: extend the template (a copy)")
     gait_frequency = float(model.config.gait.frequency)
     swing = swing_parameters(design, gait_frequency)
-    vals.update(_swing_values(swing))
+    vals.update(swing_values(swing))
     vals["SWING_STATE"] = (
         "on: " + ", ".join(f"{k.removeprefix('swing_damping_')} {v:g} 1/s" for k, v in swing["gains_per_s"].items())
         if swing["on"]

@@ -222,6 +222,17 @@ class BoundedAllocation:
             free_next[k] = free[k] - hit
         return f_next, free_next
 
+    def release_test(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(side, slope, tol) of the release test, per thruster, in double: a fixed
+        thruster k is exactly at a bound, so side_k - slope_k f_k = (lo + hi - 2 f_k) /
+        (hi - lo) is +1 at the lower, -1 at the upper one (to rounding), and its distance
+        inside its range is that times z_k - f_k; it is released past tol_k
+        (:data:`RELEASE_TOLERANCE` of its range). :meth:`release` and the firmware's C
+        (codegen/allocation_c.py) take these same numbers."""
+        lo, hi = np.asarray(self.lo, float), np.asarray(self.hi, float)
+        inv_range = 1 / (hi - lo)
+        return (lo + hi) * inv_range, 2 * inv_range, RELEASE_TOLERANCE * (hi - lo)
+
     def release(self, f: Any, free: Any, d: Any) -> tuple[Any, Any]:
         """The step when the subspace optimum is within the limits (not :meth:`solve`'s
         viol): f_next is that optimum (:meth:`solve`'s c, equal to f + free d then);
@@ -229,17 +240,9 @@ class BoundedAllocation:
         wrong sign released, if there is one (else the step is ``done``)."""
         n = self.iterations
         # release: the fixed thruster whose z is the farthest inside its range (its
-        # multiplier rho (f_k - z_k) of the wrong sign), past a tolerance. A fixed
-        # thruster is exactly at a bound, so (lo + hi - 2 f_k) / (hi - lo) is +1 at the
-        # lower, -1 at the upper one (to rounding) and the distance inside is that times
-        # z_k - f_k
-        lo_n, hi_n = np.asarray(self.lo, float), np.asarray(self.hi, float)
-        tol = RELEASE_TOLERANCE * (hi_n - lo_n)
-        inv_range = 1 / (hi_n - lo_n)
-        wrong = [
-            (1 - free[k]) * (((lo_n[k] + hi_n[k]) * inv_range[k] - 2 * inv_range[k] * f[k]) * d[k] - tol[k])
-            for k in range(n)
-        ]
+        # multiplier rho (f_k - z_k) of the wrong sign), past a tolerance (release_test)
+        side, slope, tol = self.release_test()
+        wrong = [(1 - free[k]) * ((side[k] - slope[k] * f[k]) * d[k] - tol[k]) for k in range(n)]
         best: Any = wrong[0]
         for k in range(1, n):
             best = ca.fmax(best, wrong[k])

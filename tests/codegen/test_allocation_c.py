@@ -19,7 +19,7 @@ from aerobat.codegen import allocation_c
 from aerobat.codegen.casadi_c import float_literal
 from aerobat.codegen.sil import STRICT
 from aerobat.design.law import BoundedAllocation, allocate_bounded
-from aerobat.design.law.allocation import RELEASE_TOLERANCE, flat
+from aerobat.design.law.allocation import flat
 from aerobat.symbolic.thrusters import wrench_matrix
 
 #: (rows of W, row weights): the cascaded law's (x force soft), and lift and moments only
@@ -104,7 +104,7 @@ def test_the_c_step_takes_the_laws_decisions(paper_config, structure: str, tmp_p
     rng = np.random.default_rng(3)
     kinds = {"block": 0, "release": 0, "done": 0, "tie": 0}
     span = hi - lo
-    side, slope, tol = (lo + hi) / span, 2 / span, RELEASE_TOLERANCE * span
+    side, slope, tol = alloc.release_test()
     for _ in range(3000):
         free = rng.integers(0, 2, n).astype(float)
         f = np.where(free > 0.5, rng.uniform(lo, hi), np.where(rng.random(n) < 0.5, lo, hi))

@@ -96,8 +96,7 @@ static int alloc_step(float f[AEROBAT_NU], unsigned *set, const float ws[NR]) {
     const float *K = ALLOC_K[fr];
     float r0 = ws[0], r1 = ws[1], r2 = ws[2], r3 = ws[3], r4 = ws[4];
     float z0 = 0.0F, z1 = 0.0F, z2 = 0.0F, z3 = 0.0F, z4 = 0.0F, z5 = 0.0F;
-    unsigned next = fr;
-    int viol = 0;
+    unsigned next = fr, out = 0u; /* out: the free thrusters whose z is beyond a limit */
     /* r = w_s - A_B f_B: the fixed thrusters' columns */
     if (!(fr & 1u)) { r1 -= 0.5F * f[0]; r3 += 0.64574665F * f[0]; r4 -= 0.014984929F * f[0]; }
     if (!(fr & 2u)) { r1 -= 0.5F * f[1]; r2 += 0.70687836F * f[1]; r4 += 0.014984929F * f[1]; }
@@ -106,50 +105,43 @@ static int alloc_step(float f[AEROBAT_NU], unsigned *set, const float ws[NR]) {
     if (!(fr & 16u)) { r0 -= 0.07071068F * f[4]; r2 -= 0.017971484F * f[4]; r4 += 0.70678914F * f[4]; }
     if (!(fr & 32u)) { r0 -= 0.07071068F * f[5]; r2 += 0.017971484F * f[5]; r4 -= 0.70678914F * f[5]; }
     /* the free thrusters' optimum z = K r, and whether one is beyond a limit */
-    if (fr & 1u) { z0 = K[0] * r0 + K[1] * r1 + K[2] * r2 + K[3] * r3 + K[4] * r4; viol |= (z0 < 0.0F || z0 > 0.35F); }
-    if (fr & 2u) { z1 = K[5] * r0 + K[6] * r1 + K[7] * r2 + K[8] * r3 + K[9] * r4; viol |= (z1 < 0.0F || z1 > 0.35F); }
-    if (fr & 4u) { z2 = K[10] * r0 + K[11] * r1 + K[12] * r2 + K[13] * r3 + K[14] * r4; viol |= (z2 < 0.0F || z2 > 0.35F); }
-    if (fr & 8u) { z3 = K[15] * r0 + K[16] * r1 + K[17] * r2 + K[18] * r3 + K[19] * r4; viol |= (z3 < 0.0F || z3 > 0.35F); }
-    if (fr & 16u) { z4 = K[20] * r0 + K[21] * r1 + K[22] * r2 + K[23] * r3 + K[24] * r4; viol |= (z4 < 0.0F || z4 > 0.1F); }
-    if (fr & 32u) { z5 = K[25] * r0 + K[26] * r1 + K[27] * r2 + K[28] * r3 + K[29] * r4; viol |= (z5 < 0.0F || z5 > 0.1F); }
-    if (viol) {
+    if (fr & 1u) { z0 = K[0] * r0 + K[1] * r1 + K[2] * r2 + K[3] * r3 + K[4] * r4; if (z0 < 0.0F || z0 > 0.35F) out |= 1u; }
+    if (fr & 2u) { z1 = K[5] * r0 + K[6] * r1 + K[7] * r2 + K[8] * r3 + K[9] * r4; if (z1 < 0.0F || z1 > 0.35F) out |= 2u; }
+    if (fr & 4u) { z2 = K[10] * r0 + K[11] * r1 + K[12] * r2 + K[13] * r3 + K[14] * r4; if (z2 < 0.0F || z2 > 0.35F) out |= 4u; }
+    if (fr & 8u) { z3 = K[15] * r0 + K[16] * r1 + K[17] * r2 + K[18] * r3 + K[19] * r4; if (z3 < 0.0F || z3 > 0.35F) out |= 8u; }
+    if (fr & 16u) { z4 = K[20] * r0 + K[21] * r1 + K[22] * r2 + K[23] * r3 + K[24] * r4; if (z4 < 0.0F || z4 > 0.1F) out |= 16u; }
+    if (fr & 32u) { z5 = K[25] * r0 + K[26] * r1 + K[27] * r2 + K[28] * r3 + K[29] * r4; if (z5 < 0.0F || z5 > 0.1F) out |= 32u; }
+    if (out) {
         /* block: towards z until the first thruster reaches its limit (the smallest
          * |c - f| / |z - f| over those beyond, compared by cross-multiplication) */
         float num = 1.0F, den = 1.0F, alpha;
         float n0 = 0.0F, d0 = 0.0F, n1 = 0.0F, d1 = 0.0F, n2 = 0.0F, d2 = 0.0F, n3 = 0.0F, d3 = 0.0F, n4 = 0.0F, d4 = 0.0F, n5 = 0.0F, d5 = 0.0F;
-        unsigned out = 0u;
-        if ((fr & 1u) && (z0 < 0.0F || z0 > 0.35F)) {
-            out |= 1u;
+        if (out & 1u) {
             n0 = fabsf((z0 < 0.0F ? 0.0F : 0.35F) - f[0]);
             d0 = fabsf(z0 - f[0]);
             if (n0 * den < num * d0) { num = n0; den = d0; }
         }
-        if ((fr & 2u) && (z1 < 0.0F || z1 > 0.35F)) {
-            out |= 2u;
+        if (out & 2u) {
             n1 = fabsf((z1 < 0.0F ? 0.0F : 0.35F) - f[1]);
             d1 = fabsf(z1 - f[1]);
             if (n1 * den < num * d1) { num = n1; den = d1; }
         }
-        if ((fr & 4u) && (z2 < 0.0F || z2 > 0.35F)) {
-            out |= 4u;
+        if (out & 4u) {
             n2 = fabsf((z2 < 0.0F ? 0.0F : 0.35F) - f[2]);
             d2 = fabsf(z2 - f[2]);
             if (n2 * den < num * d2) { num = n2; den = d2; }
         }
-        if ((fr & 8u) && (z3 < 0.0F || z3 > 0.35F)) {
-            out |= 8u;
+        if (out & 8u) {
             n3 = fabsf((z3 < 0.0F ? 0.0F : 0.35F) - f[3]);
             d3 = fabsf(z3 - f[3]);
             if (n3 * den < num * d3) { num = n3; den = d3; }
         }
-        if ((fr & 16u) && (z4 < 0.0F || z4 > 0.1F)) {
-            out |= 16u;
+        if (out & 16u) {
             n4 = fabsf((z4 < 0.0F ? 0.0F : 0.1F) - f[4]);
             d4 = fabsf(z4 - f[4]);
             if (n4 * den < num * d4) { num = n4; den = d4; }
         }
-        if ((fr & 32u) && (z5 < 0.0F || z5 > 0.1F)) {
-            out |= 32u;
+        if (out & 32u) {
             n5 = fabsf((z5 < 0.0F ? 0.0F : 0.1F) - f[5]);
             d5 = fabsf(z5 - f[5]);
             if (n5 * den < num * d5) { num = n5; den = d5; }
