@@ -45,6 +45,8 @@ NONNEGATIVE = Range(0)
 HARMONICS = Range(1, 64)
 STRIPS = Range(1, 32)
 AERO_MODELS = ("unsteady", "separated", "quasi_steady", "none")
+#: the separated-flow model's span coupling (docs/aerodynamics.md, "Span coupling at high incidence")
+SPAN_COUPLINGS = ("fading", "planar")
 
 _f = documented  # the short name this module's schema uses
 
@@ -169,6 +171,16 @@ class AeroConfig:
     wagner_psi2: float = _f("Wagner psi_2 (R. T. Jones)", "", NONNEGATIVE, default=0.335)
     wagner_eps2: float = _f("Wagner eps_2 (R. T. Jones)", "", POSITIVE, default=0.3)
     wind: Vec3 = _f("uniform wind velocity, world frame", "m/s", default=(0.0, 0.0, 0.0))
+    span_coupling: str = _f(
+        "the 'separated' model's coupling of the strips through the lifting line's downwash: 'fading' "
+        "(follows the attached share of the flow, the dynamic-pressure-weighted cos^2 of the incidence, "
+        "with the planar wing's broadside loading on the strips at 90 deg) or 'planar' (Prandtl's straight "
+        "line at every incidence, which cancels the wings' damping of body roll; docs/aerodynamics.md, "
+        "'Span coupling at high incidence'); 'unsteady' is the paper's attached-flow line, always planar",
+        "",
+        OneOf(*SPAN_COUPLINGS),
+        default="fading",
+    )
     added_mass: bool = _f(
         "add each strip's apparent mass to the kinetic energy, so that D(q) and H(q, dq) carry it: "
         "rho pi c^2 b / 4 in translation normal to the strip and rho pi c^4 b / 128 in pitch about "

@@ -16,7 +16,8 @@ import casadi as ca
 
 from aerobat.config import Config
 from aerobat.symbolic import coordinates as co
-from aerobat.symbolic.aero.models import StripForceModel, make_strip_model
+from aerobat.symbolic.aero.models import StripForceModel
+from aerobat.symbolic.aero.select import make_strip_model
 from aerobat.symbolic.aero.strips import Strip, strip_kinematics, strip_layout
 from aerobat.symbolic.kinematics import KinematicTree, forward_kinematics
 from aerobat.symbolic.spatial import cross

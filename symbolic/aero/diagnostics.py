@@ -34,7 +34,8 @@ import casadi as ca
 import numpy as np
 
 from aerobat.symbolic import coordinates as co
-from aerobat.symbolic.aero.models import Domain, make_strip_model
+from aerobat.symbolic.aero.models import Domain
+from aerobat.symbolic.aero.select import make_strip_model
 from aerobat.symbolic.aero.strips import strip_kinematics, strip_layout
 from aerobat.symbolic.model import Model
 

@@ -26,6 +26,14 @@ xi = Z = [z_1,1, z_2,1, ..., z_1,N, z_2,N] (2N lag states); with a = M^-1 diag(p
 
 Pi_1, Pi_2 scaled by the strip speeds U_i (time-varying), Pi_3, Pi_4 constant.
 
+A span coupling kappa in [0, 1] scales the downwash (``evaluate(..., coupling=kappa)``,
+q_i = u_n,i - kappa w_i; the separated-flow model's fade, separated.py): the matrix is
+then S (I + kappa K), K = Phi_0 S^-1 diag(pi c) W, and with K = V Lambda V^-1 diagonalised
+once (real blocks for complex pairs; the eigenvalues have positive real parts, so
+I + kappa K is regular for every kappa >= 0), a = V (I + kappa Lambda)^-1 V^-1 S^-1 diag(pi c)
+(Phi_0 u_n + Psi z): one division per real eigenvalue or complex pair, for a kappa
+that varies in time. kappa = 1 is the constant-matrix form above (tested to round-off).
+
 Force per strip (unsteady Kutta–Joukowski, circulatory part): F_i = rho Gamma_i b_i
 (e_span,i x v_eff,i), v_eff = v_rel - w_i n_i (includes the induced drag), b_i the strip
 width. The non-circulatory (added-mass) force is not in this force law: it is the strips'
@@ -39,6 +47,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from aerobat.symbolic.aero.wagner import JONES, WagnerCoefficients
 
@@ -83,6 +92,7 @@ class LiftingLine:
         Psi[np.arange(N), 2 * np.arange(N) + 1] = wg.psi2 * wg.eps2
         A_z = Minv @ (pc[:, None] * Psi)
         self._m.update(theta=theta, S=S, W=W, A_u=A_u, A_z=A_z, cond=np.array(np.linalg.cond(M)))
+        self._m.update(_modal(S, W, pc, phi0, Psi) if self.downwash else {"Psi": Psi})
 
     @property
     def n(self) -> int:
@@ -96,10 +106,29 @@ class LiftingLine:
         """theta, S, W (collocation), A_u, A_z (a = A_u u_n + A_z xi), cond (of M)."""
         return self._m[name]
 
-    def state_space(self, U: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(Pi_1, Pi_2, Pi_3, Pi_4) at strip speeds U (N,) [m/s] (module docstring)."""
+    def steady_circulation(self, u_n: np.ndarray, coupling: float = 1.0) -> np.ndarray:
+        """Gamma (N,) [m^2/s] at a steady normal-wash u_n (N,) [m/s]: the lag states at rest
+        (z_k = q / eps_k), so Gamma_i = pi c_i q_i with q = u_n - coupling w (Prandtl's
+        lifting line at coupling 1)."""
+        S, W = self._m["S"], self._m["W"]
+        pc = np.pi * np.asarray(self.chords, float)
+        a = np.linalg.solve(S + coupling * pc[:, None] * W, pc * np.asarray(u_n, float))
+        return np.asarray(S @ a)
+
+    def state_space(
+        self, U: np.ndarray, coupling: float = 1.0
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(Pi_1, Pi_2, Pi_3, Pi_4) at strip speeds U (N,) [m/s] and a constant span coupling
+        (module docstring)."""
         U = np.asarray(U, float)
-        S, W, A_u, A_z = (self._m[k] for k in ("S", "W", "A_u", "A_z"))
+        S, A_u, A_z = (self._m[k] for k in ("S", "A_u", "A_z"))
+        W = coupling * self._m["W"]
+        if coupling != 1.0:
+            wg = self.wagner
+            pc = np.pi * np.asarray(self.chords, float)
+            Minv = np.linalg.inv(S + (1.0 - wg.psi1 - wg.psi2) * pc[:, None] * W)
+            A_u = Minv @ np.diag(pc * (1.0 - wg.psi1 - wg.psi2))
+            A_z = Minv @ (pc[:, None] * self._m["Psi"])
         N = self.n
         Q_u = np.eye(N) - W @ A_u  # q = Q_u u_n + Q_z xi
         Q_z = -W @ A_z
@@ -110,12 +139,20 @@ class LiftingLine:
         Pi2 = rate[:, None] * (E @ Q_u)
         return Pi1, Pi2, S @ A_z, S @ A_u
 
-    def evaluate(self, xi: Any, u_n: Any, U: Any) -> dict[str, Any]:
-        """dxi, Gamma, w (downwash), q (effective normal-wash), a — on CasADi or NumPy inputs."""
-        A_u, A_z = ca.DM(self._m["A_u"]), ca.DM(self._m["A_z"])
-        a = A_u @ u_n + A_z @ xi
-        w = ca.DM(self._m["W"]) @ a if self.downwash else ca.DM.zeros(self.n, 1) * a[0]
-        Gamma = ca.DM(self._m["S"]) @ a
+    def evaluate(self, xi: Any, u_n: Any, U: Any, coupling: Any = None) -> dict[str, Any]:
+        """dxi, Gamma, w (downwash, times the coupling), q (effective normal-wash), a — on
+        CasADi or NumPy inputs. ``coupling``: None, the constant-matrix form (coupling 1), or
+        a scalar kappa in [0, 1] (an expression: it may vary in time; module docstring)."""
+        if coupling is None or not self.downwash:
+            A_u, A_z = ca.DM(self._m["A_u"]), ca.DM(self._m["A_z"])
+            a = A_u @ u_n + A_z @ xi
+            w = ca.DM(self._m["W"]) @ a if self.downwash else ca.DM.zeros(self.n, 1) * a[0]
+            Gamma = ca.DM(self._m["S"]) @ a
+        else:
+            y = _modal_solve(self._m, ca.DM(self._m["P_u"]) @ u_n + ca.DM(self._m["P_z"]) @ xi, coupling)
+            a = ca.DM(self._m["V"]) @ y
+            Gamma = ca.DM(self._m["SV"]) @ y
+            w = coupling * (ca.DM(self._m["WV"]) @ y)
         qeff = u_n - w
         rate = 2.0 * U / ca.DM(np.asarray(self.chords, float))
         wg = self.wagner
@@ -124,3 +161,47 @@ class LiftingLine:
             dz.append(rate[i] * (qeff[i] - wg.eps1 * xi[2 * i]))
             dz.append(rate[i] * (qeff[i] - wg.eps2 * xi[2 * i + 1]))
         return {"dxi": ca.vertcat(*dz), "Gamma": Gamma, "w": w, "q": qeff, "a": a}
+
+
+def _modal(S: np.ndarray, W: np.ndarray, pc: np.ndarray, phi0: float, Psi: np.ndarray) -> dict[str, np.ndarray]:
+    """The real modal form of K = Phi_0 S^-1 diag(pi c) W (module docstring): V, the blocks
+    of V^-1 K V (``blocks``: rows (first index, size 1 or 2), ``B``: the block-diagonal
+    matrix), P_u, P_z (r = P_u u_n + P_z xi), SV = S V, WV = W V, and Psi."""
+    K = phi0 * np.linalg.solve(S, pc[:, None] * W)
+    lam, vec = np.linalg.eig(K)
+    if np.min(lam.real) <= 0:
+        raise ValueError(f"lifting line: a downwash eigenvalue has real part {np.min(lam.real):g} <= 0")
+    B, V = scipy.linalg.cdf2rdf(lam, vec)
+    Vinv = np.linalg.inv(V)
+    to_r = Vinv @ np.linalg.solve(S, np.diag(pc))
+    blocks, j = [], 0
+    while j < len(lam):
+        size = 2 if j + 1 < len(lam) and B[j, j + 1] != 0.0 else 1
+        blocks.append((j, size))
+        j += size
+    return {
+        "V": V,
+        "B": B,
+        "blocks": np.array(blocks),
+        "P_u": phi0 * to_r,
+        "P_z": to_r @ Psi,
+        "SV": S @ V,
+        "WV": W @ V,
+        "Psi": Psi,
+    }
+
+
+def _modal_solve(m: dict[str, np.ndarray], r: Any, kappa: Any) -> Any:
+    """y = (I + kappa B)^-1 r for the block-diagonal B of :func:`_modal`."""
+    B = m["B"]
+    parts = []
+    for j, size in m["blocks"]:
+        if size == 1:
+            parts.append(r[j] / (1.0 + kappa * B[j, j]))
+            continue
+        a11, a22 = 1.0 + kappa * B[j, j], 1.0 + kappa * B[j + 1, j + 1]
+        a12, a21 = kappa * B[j, j + 1], kappa * B[j + 1, j]
+        inv_det = 1.0 / (a11 * a22 - a12 * a21)
+        parts.append((a22 * r[j] - a12 * r[j + 1]) * inv_det)
+        parts.append((a11 * r[j + 1] - a21 * r[j]) * inv_det)
+    return ca.vertcat(*parts)

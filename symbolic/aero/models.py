@@ -4,7 +4,8 @@ of Dickinson et al. (1999), or none.
 
 Each model takes the strip kinematics (:class:`StripKinematics`) and its own state xi and
 returns d(xi)/dt and the world-frame force on every strip (applied at the strip's
-reference point). Selected by ``[aero] model`` in the configuration.
+reference point). Selected by ``[aero] model`` in the configuration
+(:func:`aerobat.symbolic.aero.select.make_strip_model`).
 """
 
 from __future__ import annotations
@@ -15,10 +16,8 @@ from typing import Any, Protocol
 import casadi as ca
 import numpy as np
 
-from aerobat.config import Config
 from aerobat.symbolic.aero.lifting_line import LiftingLine
-from aerobat.symbolic.aero.strips import EPS_SPEED, Strip, StripKinematics, half_span
-from aerobat.symbolic.aero.wagner import WagnerCoefficients
+from aerobat.symbolic.aero.strips import EPS_SPEED, StripKinematics
 
 
 @dataclass(frozen=True)
@@ -181,27 +180,3 @@ class NoAero:
 
     def evaluate(self, kin: StripKinematics, xi: Any) -> AeroEvaluation:
         return AeroEvaluation(ca.SX.zeros(0, 1), [ca.SX.zeros(3) for _ in range(self.n)])
-
-
-def wagner_of(cfg: Config) -> WagnerCoefficients:
-    """The two-lag Wagner coefficients of the configuration's ``[aero]`` table."""
-    a = cfg.aero
-    return WagnerCoefficients(a.wagner_psi1, a.wagner_eps1, a.wagner_psi2, a.wagner_eps2)
-
-
-def make_strip_model(cfg: Config, strips: list[Strip]) -> StripForceModel:
-    """The strip force model selected by ``cfg.aero.model``."""
-    rho = cfg.environment.air_density
-    chords = np.array([s.chord for s in strips])
-    widths = np.array([s.width for s in strips])
-    if cfg.aero.model == "unsteady":
-        line = LiftingLine(np.array([s.station for s in strips]), chords, half_span(cfg), wagner_of(cfg))
-        return UnsteadyLiftingLine(line, widths, rho)
-    if cfg.aero.model == "separated":
-        from aerobat.symbolic.aero.separated import SeparatedLiftingLine  # it imports AeroEvaluation from here
-
-        line = LiftingLine(np.array([s.station for s in strips]), chords, half_span(cfg), wagner_of(cfg))
-        return SeparatedLiftingLine(line, widths, rho)
-    if cfg.aero.model == "quasi_steady":
-        return QuasiSteadyBladeElement(chords, widths, rho)
-    return NoAero(len(strips))

@@ -102,22 +102,26 @@ def steady_lift_coefficient(wing: Planform, incidence: float, model: str = "unst
     ``unsteady``: from the series' exact span integral L = rho U (pi l / 2) a_1 (small
     incidence). ``separated``: the normal force rho Gamma (|u_t| + K_v/(2 pi) |u_n|) per unit
     span (separated.py) times cos(alpha), its attached part by the same exact integral,
-    the vortex part summed over the strips."""
+    the vortex part summed over the strips, at the span coupling cos^2(alpha) of a uniform
+    incidence and with its broadside-loading factor."""
     if model not in ("unsteady", "separated"):
         raise ValueError(f"model = {model!r}: must be 'unsteady' or 'separated'")
     line = wing.line()
     N = line.n
     u_n = np.full(N, np.sin(incidence))  # unit speed
+    # separated: the span coupling at a uniform incidence is cos^2(alpha) (separated.py)
+    kappa = np.cos(incidence) ** 2 if model == "separated" else 1.0
     # steady state: z_k = q / eps_k, so Gamma = pi c q (Phi_0 + psi_1 + psi_2) = pi c q
     S, W = line.matrix("S"), line.matrix("W")
     pc = np.pi * np.concatenate([wing.chords, wing.chords])
-    a = np.linalg.solve(S + pc[:, None] * W, pc * u_n)
+    a = np.linalg.solve(S + kappa * pc[:, None] * W, pc * u_n)
     lift_per_rho = (np.pi * wing.half_span / 2) * a[0]
     if model == "separated":
         ca_, sa = abs(np.cos(incidence)), abs(np.sin(incidence))
         widths = np.concatenate([wing.widths, wing.widths])
         vortex = (BROADSIDE_NORMAL_COEFFICIENT / (2 * np.pi)) * sa * float(np.sum((S @ a) * widths))
-        lift_per_rho = (ca_ * lift_per_rho + vortex) * np.cos(incidence)
+        eta = SeparatedLiftingLine(line, widths, 1.0).broadside_loading
+        lift_per_rho = (kappa + (1 - kappa) * eta) * (ca_ * lift_per_rho + vortex) * np.cos(incidence)
     return float(lift_per_rho / (0.5 * wing.area))
 
 

@@ -82,6 +82,35 @@ def test_state_space_form_matches_evaluate() -> None:
     assert np.allclose(np.array(out["Gamma"]).ravel(), P3 @ xi + P4 @ un, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("planform", ["rectangular", "aerobat"])
+def test_the_modal_form_of_the_span_coupling_is_the_constant_matrix_form(planform: str, paper_config) -> None:
+    """coupling = 1 through the diagonalised downwash operator equals the constant-matrix
+    form to round-off; a constant coupling kappa equals state_space(U, kappa) (the matrix
+    S + kappa Phi_0 diag(pi c) W inverted directly), on random inputs."""
+    if planform == "rectangular":
+        line = Planform.rectangular(0.3, 0.05, 4).line()
+    else:
+        from aerobat.symbolic.aero.select import make_strip_model
+        from aerobat.symbolic.aero.strips import strip_layout
+
+        line = make_strip_model(paper_config, strip_layout(paper_config)).line
+    rng = np.random.default_rng(1)
+    xi, un, U = rng.normal(size=line.n_states), rng.normal(size=line.n), rng.uniform(0.5, 3, line.n)
+    ref, modal = line.evaluate(xi, un, U), line.evaluate(xi, un, U, coupling=1.0)
+    for key in ("dxi", "Gamma", "w"):
+        assert np.allclose(np.array(modal[key]), np.array(ref[key]), rtol=1e-10, atol=1e-12), key
+    for kappa in (0.0, 0.3, 0.8):
+        P1, P2, P3, P4 = line.state_space(U, kappa)
+        out = line.evaluate(xi, un, U, coupling=kappa)
+        assert np.allclose(np.array(out["dxi"]).ravel(), P1 @ xi + P2 @ un, rtol=1e-10, atol=1e-10)
+        assert np.allclose(np.array(out["Gamma"]).ravel(), P3 @ xi + P4 @ un, rtol=1e-10, atol=1e-10)
+    # kappa = 0: independent strips, Gamma_i = pi c_i (Phi_0 u_n + psi_1 eps_1 z_1 + psi_2 eps_2 z_2)
+    g0 = np.array(line.evaluate(xi, un, U, coupling=0.0)["Gamma"]).ravel()
+    w = line.wagner
+    indep = np.pi * line.chords * ((1 - w.psi1 - w.psi2) * un + w.psi1 * w.eps1 * xi[0::2] + w.psi2 * w.eps2 * xi[1::2])
+    assert np.allclose(g0, indep, rtol=1e-10, atol=1e-12)
+
+
 @pytest.fixture(scope="module")
 def attached_model():
     """The paper's attached-flow lifting line (paper-attached): its lag states' slow

@@ -20,8 +20,9 @@ import numpy as np
 import pytest
 
 from aerobat.cli import main
-from aerobat.symbolic.aero.models import dickinson_coefficients, make_strip_model
+from aerobat.symbolic.aero.models import dickinson_coefficients
 from aerobat.symbolic.aero.section import Section
+from aerobat.symbolic.aero.select import make_strip_model
 from aerobat.symbolic.aero.separated import BROADSIDE_NORMAL_COEFFICIENT, SeparatedLiftingLine
 from aerobat.symbolic.aero.strips import StripKinematics, strip_layout
 from aerobat.symbolic.aero.wing3d import Planform, simulate_wing, steady_lift_coefficient
@@ -86,6 +87,34 @@ def test_broadside_plate_gives_drag_within_the_plate_data_and_little_cross_flow(
     assert chordwise < 0.15 * drag and abs(F[1]) < 0.15 * drag
     unsteady = simulate_wing(wing, U, np.radians(90), t_end=2.0, model="unsteady")["force"][-1]
     assert abs(unsteady[2]) < 1e-9 * np.linalg.norm(unsteady)  # the attached model's failure: no drag
+
+
+@pytest.mark.parametrize("alpha_deg", [0.5, 30.0, 60.0, 89.0, 90.0])
+def test_the_span_coupling_is_the_attached_share_of_the_dynamic_pressure(alpha_deg: float) -> None:
+    """A plate at a uniform incidence alpha: kappa = cos^2(alpha) (separated.py), 1 in
+    attached flow and 0 broadside; a wing at rest has kappa = 0 and no force."""
+    wing = _ar3_plate()
+    widths = np.concatenate([wing.widths, wing.widths])
+    model = SeparatedLiftingLine(wing.line(), widths, RHO)
+    a = np.radians(alpha_deg)
+    e = ca.horzcat(ca.DM([1, 0, 0]), ca.DM([0, 1, 0]), ca.DM([0, 0, 1]))
+    n = model.line.n
+    v = ca.DM([-3.0 * np.cos(a), 0.0, 3.0 * np.sin(a)])
+    kin = StripKinematics.from_frames([ca.DM.zeros(3)] * n, [e] * n, [v] * n)
+    assert float(model.span_coupling(kin)) == pytest.approx(np.cos(a) ** 2, abs=1e-12)
+    rest = StripKinematics.from_frames([ca.DM.zeros(3)] * n, [e] * n, [ca.DM.zeros(3)] * n)
+    assert float(model.span_coupling(rest)) == 0.0
+
+
+def test_broadside_loading_is_the_planar_lines_and_one_without_downwash() -> None:
+    """eta = sum b Gamma / sum b pi c of the steady line under a uniform normal-wash: 1 for
+    independent strips; for the AR-3 plate the ratio of its broadside C_D to K_v (the coupled
+    line's 1.39 / 2.4 = 0.58, docs/aerodynamics.md)."""
+    wing = _ar3_plate()
+    widths = np.concatenate([wing.widths, wing.widths])
+    assert SeparatedLiftingLine(wing.line(downwash=False), widths, RHO).broadside_loading == 1.0
+    eta = SeparatedLiftingLine(wing.line(), widths, RHO).broadside_loading
+    assert eta * BROADSIDE_NORMAL_COEFFICIENT == pytest.approx(1.39, abs=0.01)
 
 
 def test_two_d_section_at_ninety_degrees_gives_the_sections_normal_coefficient() -> None:
@@ -157,13 +186,13 @@ def test_derive_with_a_config_selecting_the_model(tmp_path: Path) -> None:
 
 def test_held_gait_force_is_the_documented_one(paper_config) -> None:
     """Default gait, body held: the numbers of docs/aerodynamics.md, section 5 (separated):
-    mean (0, 0, +0.0033) N and peak 0.035 N, along body z (normal to the unfeathered plates)."""
+    mean (0, 0, +0.0043) N and peak 0.033 N, along body z (normal to the unfeathered plates)."""
     from aerobat.symbolic.aero.flapping import held_gait
     from aerobat.symbolic.model import derive
 
     cfg = paper_config.with_aero(model="separated")
     r = held_gait(derive(cfg), cycles=2, periodic_start=True)
-    assert np.allclose(r.mean_F, [0.0, 0.0, 0.0033], atol=5e-5)
+    assert np.allclose(r.mean_F, [0.0, 0.0, 0.0043], atol=5e-5)
     last = r.F_body[len(r.t) // 2 :]
-    assert np.linalg.norm(last, axis=1).max() == pytest.approx(0.035, abs=5e-4)
+    assert np.linalg.norm(last, axis=1).max() == pytest.approx(0.033, abs=5e-4)
     assert np.abs(last[:, 0]).max() < 1e-9  # no chordwise (body x) force: the suction is lost

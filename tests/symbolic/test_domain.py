@@ -13,7 +13,8 @@ import pytest
 from aerobat.cli import main
 from aerobat.config import Config, load_config
 from aerobat.symbolic.aero.diagnostics import THRESHOLD, DomainWarning, domain_report
-from aerobat.symbolic.aero.models import ATTACHED_FLOW, DICKINSON_FIT, Domain, make_strip_model
+from aerobat.symbolic.aero.models import ATTACHED_FLOW, DICKINSON_FIT, Domain
+from aerobat.symbolic.aero.select import make_strip_model
 from aerobat.symbolic.aero.strips import strip_layout
 from aerobat.symbolic.model import Model, derive, save_model
 from aerobat.symbolic.summary import model_summary

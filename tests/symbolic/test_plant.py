@@ -40,7 +40,7 @@ def test_generalized_aero_force_does_the_strips_work(paper_model) -> None:
     """Virtual power: Q_aero . dq = sum_i F_i . v_i (F_i at the strip points)."""
     import casadi as ca
 
-    from aerobat.symbolic.aero.models import make_strip_model
+    from aerobat.symbolic.aero.select import make_strip_model
     from aerobat.symbolic.aero.strips import strip_kinematics
     from aerobat.symbolic.kinematics import build_tree
 
