@@ -19,6 +19,7 @@ refined, :func:`aerobat.design.trim.refine_free_body`).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -32,6 +33,12 @@ if TYPE_CHECKING:
     from aerobat.design.artefacts.bounds import HangStability
     from aerobat.design.trim import HoverTrim
     from aerobat.symbolic.model import Model
+
+
+class HangAnalysisWarning(UserWarning):
+    """The hang's stability could not be analysed (the cycle map is not finite from the
+    trim); the bounds stand without it."""
+
 
 #: the body coordinates that name a mode: its largest entry, positions per 1 cm, angles per 0.1 rad
 MODE_NAMES = tuple(co.COORDINATES[i].name for i in co.BODY)
@@ -64,10 +71,7 @@ class FloquetResult:
     @property
     def doubling_cycles(self) -> float | None:
         """Gait cycles for the least damped mode to double (None when it decays, inf when neutral)."""
-        r = self.spectral_radius
-        if r < 1.0:
-            return None
-        return float(np.log(2.0) / np.log(r)) if r > 1.0 else float("inf")
+        return self.record().doubling_cycles
 
     def record(self, keep: int = 4) -> HangStability:
         """The result as bounds.json records it (:class:`~aerobat.design.artefacts.bounds.HangStability`):
@@ -87,16 +91,9 @@ class FloquetResult:
         )
 
     def summary(self) -> str:
-        """One line: stable or not, the least damped mode (the recorded one's,
-        :meth:`HangStability.summary <aerobat.design.artefacts.bounds.HangStability.summary>`)
-        and, when it grows, how fast."""
-        line, doubling = self.record().summary(), self.doubling_cycles
-        if doubling is None:  # r < 1
-            return line
-        return (
-            f"{line}: a swing doubles every {doubling:.1f} cycles ({doubling / self.frequency:.2f} s); "
-            "the bands alone do not damp it: the design's swing damper must (docs/model.md, 'Band damping')"
-        )
+        """One line: stable or not, the least damped mode and, when it grows, how fast (the
+        recorded one's, :meth:`HangStability.report <aerobat.design.artefacts.bounds.HangStability.report>`)."""
+        return self.record().report()
 
 
 def one_cycle_map(
@@ -154,3 +151,18 @@ def held_guard_floquet(
         newton_steps=steps,
         steps_per_cycle=steps_per_cycle,
     )
+
+
+def hang_stability(model: Model, trim: HoverTrim) -> HangStability | None:
+    """What bounds.json records of the hang's stability (:meth:`FloquetResult.record`), at
+    the model's gait frequency; None for a held body (``trim.method`` ``"held_body"``: no
+    hang to analyse) and, with a :class:`HangAnalysisWarning`, when the analysis fails."""
+    from aerobat.design.trim import HELD_BODY
+
+    if trim.method == HELD_BODY:
+        return None
+    try:
+        return held_guard_floquet(model, trim).record()
+    except FloatingPointError as exc:
+        warnings.warn(f"the hang's stability was not analysed: {exc}", HangAnalysisWarning, stacklevel=2)
+        return None

@@ -1,7 +1,7 @@
 """The bounds and design stages as functions of saved artefacts (docs/design.md, "Pipeline
 and artefacts").
 
-``run_bounds(model, spec) -> Bounds`` and ``run_design(bounds, spec) -> Design`` (the
+``run_bounds(model, spec) -> Bounds`` (with the hang's stability) and ``run_design(bounds, spec) -> Design`` (the
 typed artefacts of :mod:`aerobat.design.artefacts`): per guard coordinate (channel), the
 LMI observer in continuous time and at the firmware's sample time, each certificate
 re-checked, and the comparison with Gao's bandwidth ESO at equal noise gain; the bounds
@@ -33,6 +33,7 @@ from aerobat.design.bounds import BoundsError, DisturbanceBound, DisturbanceMeth
 from aerobat.design.certificate import recheck
 from aerobat.design.controller import closed_loop_eigs, pd_gains_lqr, structure_for_rank
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model
+from aerobat.design.floquet import hang_stability
 from aerobat.design.lmi import analyze_continuous, analyze_discrete, discrete_candidates, synthesize_continuous
 from aerobat.design.observer import (
     Certificate,
@@ -53,9 +54,9 @@ from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import Model
 
 
-def run_bounds(model: Model, spec: DesignSpec) -> Bounds:
-    """The bounds stage: trim, |G| identification, g_3 ranges and the simplified g's error
-    (``aerobat bounds``).
+def run_bounds(model: Model, spec: DesignSpec, stability: bool = True) -> Bounds:
+    """The bounds stage: trim, |G| identification, g_3 ranges, the simplified g's error and
+    the stability of Aerobat's hang in its bands (``aerobat bounds``).
 
     Parameters
     ----------
@@ -64,13 +65,20 @@ def run_bounds(model: Model, spec: DesignSpec) -> Bounds:
     spec : DesignSpec
         The design spec: the |G| method and margin, the tilt envelope [rad], the inertia
         uncertainty.
+    stability : bool
+        Analyse the hang's stability (:func:`aerobat.design.floquet.hang_stability`, Floquet
+        multipliers with the guard held; about a second): False leaves ``hang`` None, as
+        ``aerobat bounds --no-stability`` does. A held body has no hang to analyse; an
+        analysis that fails leaves ``hang`` None with a
+        :class:`~aerobat.design.floquet.HangAnalysisWarning`.
 
     Returns
     -------
     Bounds
         The bounds.json artefact: the hover trim (thrusts [N], pose [m, rad]), |G| per
         channel [N/s, N m/s], the g_3 ranges and the simplified g's error over the
-        envelope (:func:`simplified_g_errors`), with how each was obtained.
+        envelope (:func:`simplified_g_errors`), with how each was obtained, and the hang's
+        stability (:class:`~aerobat.design.artefacts.bounds.HangStability`).
 
     Raises
     ------
@@ -85,7 +93,8 @@ def run_bounds(model: Model, spec: DesignSpec) -> Bounds:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         G = disturbance_bound(model, trim, method=DisturbanceMethod(spec.G_method))
-    return bounds_artefact(model, es, trim, G, spec)
+    b = bounds_artefact(model, es, trim, G, spec)
+    return dataclasses.replace(b, hang=hang_stability(model, trim)) if stability else b
 
 
 def bounds_artefact(

@@ -9,9 +9,11 @@ configuration, scenario, spec, log file or argument). Outputs are written atomic
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -59,15 +61,21 @@ def _derive(args: argparse.Namespace, quiet: bool) -> Model:
 
 def _warn_domain(model: Model) -> None:
     """A ``warning:`` line on stderr when the aerodynamic model is used outside its domain."""
-    import warnings
-
     from aerobat.symbolic.aero.diagnostics import DomainWarning, domain_report
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", DomainWarning)
+    with _warnings_printed(DomainWarning):
         domain_report(model)
+
+
+@contextlib.contextmanager
+def _warnings_printed(category: type[Warning]) -> Iterator[None]:
+    """Within the block, each warning of ``category`` a ``warning:`` line on stderr; the
+    others passed on."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", category)
+        yield
     for w in caught:
-        if issubclass(w.category, DomainWarning):
+        if issubclass(w.category, category):
             print(f"warning: {w.message}", file=sys.stderr)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -86,26 +94,17 @@ def _load_design(path: Path) -> Design:
 
 
 def _bounds(model: Model, spec: DesignSpec, out: Path, stability: bool = True) -> Bounds:
-    from dataclasses import replace
-
+    from aerobat.design.floquet import HangAnalysisWarning
     from aerobat.design.pipeline import run_bounds
-    from aerobat.design.trim import HELD_BODY
     from aerobat.symbolic import coordinates as co
 
-    b = run_bounds(model, spec)
-    if stability and b.trim.method != HELD_BODY:  # a body free in its bands: is its hang stable?
-        from aerobat.design.floquet import held_guard_floquet
-
-        try:
-            fl = held_guard_floquet(model, b.trim)
-        except FloatingPointError as exc:  # the bounds stand without it
-            print(f"warning: the hang's stability was not analysed: {exc}", file=sys.stderr)
+    with _warnings_printed(HangAnalysisWarning):
+        b = run_bounds(model, spec, stability=stability)
+    if b.hang is not None:  # a body free in its bands: is its hang stable?
+        if b.hang.stable:
+            print(b.hang.report())
         else:
-            b = replace(b, hang=fl.record())
-            if fl.stable:
-                print(fl.summary())
-            else:
-                print(f"warning: {fl.summary()}", file=sys.stderr)
+            print(f"warning: {b.hang.report()}", file=sys.stderr)
     b.save(out / "bounds.json")
     G = b.G
     pitch = b.trim.q_f[co.GUARD_IN_FREE[co.GUARD_PITCH]]
@@ -227,36 +226,21 @@ def _simulate(
 def _codegen(
     model: Model, design: Design, target: str, out: Path, law: OnboardLaw | None = None, measure: bool = True
 ) -> dict:
-    import json
-    import tempfile
-    import time
-
     from aerobat.codegen import report
-    from aerobat.codegen.esp_idf import build_component, write_component
-    from aerobat.codegen.sil import compile_host
-    from aerobat.io import atomic_folder
+    from aerobat.codegen.pipeline import run_codegen
 
-    comp = build_component(model, design, target, law=law)
-    with atomic_folder(out) as tmp:
-        write_component(comp, tmp)
-        with tempfile.TemporaryDirectory() as build:
-            compile_host(tmp, Path(build) / "libaerobat_guard.so")  # strict-warning check before it lands
-            t0 = time.perf_counter()
-            counted = report.counted(json.loads(comp.files["manifest.json"]))
-            measured = report.measure(tmp, Path(build) / "targets") if measure else None
-            table = report.rows(counted, measured, "not measured: aerobat codegen --no-measure")
-            report.update_component(tmp, table)
-            took = time.perf_counter() - t0
+    r = run_codegen(model, design, out, target, law=law, measure=measure)
     print(
-        f"wrote {out}/ ({len(comp.files)} files; {comp.divisions_per_step} divisions per control period); "
+        f"wrote {out}/ ({len(r.component.files)} files; {r.divisions_per_step} divisions per control period); "
         "compiled with gcc -Werror -Wdouble-promotion"
     )
-    skipped = sorted({r.source for r in table if r.value is None})
-    print(f"resources ({took:.1f} s): " + (f"{'; '.join(skipped)}" if skipped else "every row measured"))
-    for r in table:
-        if r.key in ("instructions.period.typical", "instructions.period.worst", "esp32.worst", "text.arm"):
-            print(f"  {r.measure}: {'not measured' if r.value is None else f'{r.value:g} {r.unit}'}")
-    return {"divisions": comp.divisions_per_step, "resources": report.as_json(table)}
+    table = r.resources
+    skipped = sorted({row.source for row in table if row.value is None})
+    print(f"resources ({r.report_seconds:.1f} s): " + (f"{'; '.join(skipped)}" if skipped else "every row measured"))
+    for row in table:
+        if row.key in ("instructions.period.typical", "instructions.period.worst", "esp32.worst", "text.arm"):
+            print(f"  {row.measure}: {'not measured' if row.value is None else f'{row.value:g} {row.unit}'}")
+    return {"divisions": r.divisions_per_step, "resources": report.as_json(list(table))}
 
 
 def _cmd_codegen(args: argparse.Namespace) -> int:

@@ -72,12 +72,30 @@ class HangStability:
     def stable(self) -> bool:
         return self.spectral_radius < 1.0
 
+    @property
+    def doubling_cycles(self) -> float | None:
+        """Gait cycles for the least damped mode to double (None when it decays, inf when neutral)."""
+        r = self.spectral_radius
+        if r < 1.0:
+            return None
+        return float(np.log(2.0) / np.log(r)) if r > 1.0 else float("inf")
+
     def summary(self) -> str:
         """One line: the verdict, the multiplier and its mode."""
         verdict = "stable" if self.stable else "UNSTABLE"
         return (
             f"Aerobat's hang in its bands (guard held): {verdict}, largest Floquet multiplier "
             f"{self.spectral_radius:.4f} per cycle ({self.mode} mode)"
+        )
+
+    def report(self) -> str:
+        """:meth:`summary` and, when the mode grows, how fast: the line ``aerobat bounds`` prints."""
+        line, doubling = self.summary(), self.doubling_cycles
+        if doubling is None:  # r < 1
+            return line
+        return (
+            f"{line}: a swing doubles every {doubling:.1f} cycles ({doubling / self.frequency:.2f} s); "
+            "the bands alone do not damp it: the design's swing damper must (docs/model.md, 'Band damping')"
         )
 
 

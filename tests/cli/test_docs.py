@@ -39,6 +39,7 @@ ENTRY_POINTS = [
     ("aerobat.design.pipeline", "run_design"),
     ("aerobat.codegen.esp_idf", "build_component"),
     ("aerobat.codegen.esp_idf", "write_component"),
+    ("aerobat.codegen.pipeline", "run_codegen"),
     ("aerobat.verify.simulate", "Simulator.build"),
     ("aerobat.verify.simulate", "Simulator.run"),
     ("aerobat.verify.sweep", "run_sweep"),
