@@ -228,7 +228,7 @@ def identify(
         from aerobat.design.pipeline import design_specs, run_bounds
 
         say("model bounds (trim and the model's |G|)")
-        mb = run_bounds(model, spec)
+        mb = run_bounds(model, spec, stability=False)  # the trim and |G| only
         trim = mb.trim
         model_G_bar = np.array([cs.G_bar for cs in design_specs(mb, spec)])  # as the design widens them
     t = np.asarray(log.t, float)
