@@ -13,8 +13,8 @@ docs/design.md, "Performance budget").
   on ARM (-Os) and Xtensa lx106 (-Os), the swing damper's object alone too; RAM; the
   largest static stack frame and aerobat_swing's (-fstack-usage);
 - the swing damper's rows again for the same design with the damper on (K = 15, 1, 1
-  1/s, the default spec's: the same numbers then; with the damper off its aerobat_swing
-  only checks its input);
+  1/s, the gains of a rig with markers on Aerobat; the default spec has it off, and then
+  its aerobat_swing only checks its input);
 - fuzzing: 10^6 random steps (NaN/Inf/huge inputs, validity, dt, Aerobat's relative
   angles) of the ASan + UBSan host build of the component with the damper on: no report,
   thrusts finite and within limits, the damper's state and what it adds finite.

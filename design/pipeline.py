@@ -51,6 +51,7 @@ from aerobat.design.simplify import SIMPLIFIED, GCheck, GErrors, check_g, measur
 from aerobat.design.spec import DesignSpec
 from aerobat.design.trim import HoverTrim, hover_trim, refine_free_body
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.aero.body_damping import body_damping
 from aerobat.symbolic.model import Model
 
 
@@ -67,7 +68,9 @@ def run_bounds(model: Model, spec: DesignSpec, stability: bool = True) -> Bounds
         uncertainty.
     stability : bool
         Analyse the hang's stability (:func:`aerobat.design.floquet.hang_stability`, Floquet
-        multipliers with the guard held; about a second): False leaves ``hang`` None, as
+        multipliers with the guard held; about a second) and the wings' damping of the body
+        (:func:`aerobat.symbolic.aero.body_damping.body_damping`; a few seconds): False leaves
+        ``hang`` and ``body_damping`` None, as
         ``aerobat bounds --no-stability`` does. A held body has no hang to analyse; an
         analysis that fails leaves ``hang`` None with a
         :class:`~aerobat.design.floquet.HangAnalysisWarning`.
@@ -94,7 +97,9 @@ def run_bounds(model: Model, spec: DesignSpec, stability: bool = True) -> Bounds
         warnings.simplefilter("ignore", RuntimeWarning)
         G = disturbance_bound(model, trim, method=DisturbanceMethod(spec.G_method))
     b = bounds_artefact(model, es, trim, G, spec)
-    return dataclasses.replace(b, hang=hang_stability(model, trim)) if stability else b
+    if not stability:
+        return b
+    return dataclasses.replace(b, hang=hang_stability(model, trim), body_damping=body_damping(model))
 
 
 def bounds_artefact(

@@ -152,30 +152,30 @@ class DesignSpec:
     )
 
     swing_damping_roll: float = documented(
-        "swing damper (design/law/swing.py): the guard's roll acceleration reference gets this x Aerobat's roll "
-        "rate relative to the guard, measured by motion capture of markers on Aerobat; it damps Aerobat's swing "
-        "in its bands through the guard's motion (in the firmware: the component's aerobat_swing; 0: off, the law "
-        "without it). Default 15: it holds the default preset's roll swing (Floquet 1.033 per cycle, growth "
-        "0.15 1/s closed loop) with under 1 % of the thrust range (docs/design.md, 'Swing damper')",
+        "swing damper (design/law/swing.py), off by default: the guard's roll acceleration reference gets this x "
+        "Aerobat's roll rate relative to the guard, measured by motion capture of markers on Aerobat, so it needs "
+        "sensing beyond the paper's (the guard's own pose and IMU); it damps Aerobat's swing in its bands through "
+        "the guard's motion (in the firmware: the component's aerobat_swing; 0: off, the law without it). The "
+        "default preset's wings damp Aerobat's roll themselves (docs/aerodynamics.md, 'Span coupling at high "
+        "incidence') and every shipped scenario meets its target without it; for a rig with markers on Aerobat "
+        "(docs/design.md, 'Swing damper')",
         "1/s",
         Range(0),
-        default=15.0,
+        default=0.0,
     )
     swing_damping_pitch: float = documented(
         "the same for the pitch acceleration reference and Aerobat's relative pitch rate, the measured pitch "
         "first notched at the gait frequency and its second and third harmonics (Aerobat's wingbeat pitching is "
-        "forced, not a swing; 0: off). Default 1: it takes a sixth off Aerobat's pitch swing at half the gait "
-        "frequency, which grew without it with the position loops at 4 rad/s (docs/design.md, 'Swing damper')",
+        "forced, not a swing; 0: off, the default)",
         "1/s",
         Range(0),
-        default=1.0,
+        default=0.0,
     )
     swing_damping_yaw: float = documented(
-        "the same for the yaw acceleration reference and Aerobat's relative yaw rate (0: off). Default 1: the "
-        "roll swing's mode carries 0.03 rad of yaw per 0.1 rad of roll (docs/design.md, 'Swing damper')",
+        "the same for the yaw acceleration reference and Aerobat's relative yaw rate (0: off, the default)",
         "1/s",
         Range(0),
-        default=1.0,
+        default=0.0,
     )
     swing_rate_bandwidth: float = documented(
         "natural frequency of the swing damper's rate filter (the derivative of the measured relative angles "

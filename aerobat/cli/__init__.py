@@ -105,6 +105,8 @@ def _bounds(model: Model, spec: DesignSpec, out: Path, stability: bool = True) -
             print(b.hang.report())
         else:
             print(f"warning: {b.hang.report()}", file=sys.stderr)
+    if b.body_damping is not None:
+        print(b.body_damping.table())
     b.save(out / "bounds.json")
     G = b.G
     pitch = b.trim.q_f[co.GUARD_IN_FREE[co.GUARD_PITCH]]
@@ -129,9 +131,10 @@ def _design(bounds: Bounds, spec: DesignSpec, out: Path) -> Design:
             )
         else:
             print(
-                f"warning: the bounds record {bounds.hang.summary()}: with the swing damper off (every "
-                "swing_damping gain 0) the observer and controller hold the guard, they do not damp that swing "
-                "(docs/design.md, 'Swing damper')",
+                f"warning: the bounds record {bounds.hang.summary()}, with the swing damper off (every "
+                "swing_damping gain 0): the observer and controller hold the guard and add no damping of their "
+                "own; simulate the design to see whether the closed loop holds the swing (docs/design.md, "
+                "'Swing damper')",
                 file=sys.stderr,
             )
     d = run_design(bounds, spec)

@@ -18,6 +18,7 @@ from aerobat.design.simplify import GErrors
 from aerobat.design.spec import DesignSpec
 from aerobat.design.trim import HoverTrim
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic.aero.body_damping import AXES, UNITS, BodyDamping
 
 #: the channels of every artefact: the guard's coordinates, in this order
 CHANNELS = tuple(co.NAMES[i] for i in co.GUARD)
@@ -94,8 +95,9 @@ class HangStability:
         if doubling is None:  # r < 1
             return line
         return (
-            f"{line}: a swing doubles every {doubling:.1f} cycles ({doubling / self.frequency:.2f} s); "
-            "the bands alone do not damp it: the design's swing damper must (docs/model.md, 'Band damping')"
+            f"{line}: a swing doubles every {doubling:.1f} cycles ({doubling / self.frequency:.2f} s) with the "
+            "guard held; the flying guard yields to it, so fly the design to see whether the closed loop holds "
+            "it, and where it does not, the design's swing damper damps it (docs/model.md, 'Band damping')"
         )
 
 
@@ -113,7 +115,10 @@ class Bounds(JsonArtefact):
     (:class:`~aerobat.design.simplify.GErrors`; None in a file written before it);
     provenance: from the model or measured from flight logs (:class:`Provenance`); hang:
     the stability of Aerobat's hang with the guard held (:class:`HangStability`; None when
-    not analysed: a held body, ``--no-stability``, or a file written before it).
+    not analysed: a held body, ``--no-stability``, or a file written before it);
+    body_damping: the wings' cycle-mean damping of the body per axis against blade elements
+    (:class:`~aerobat.symbolic.aero.body_damping.BodyDamping`; None when not analysed, as
+    ``hang``).
 
     JSON (bounds.json, schema_version 1): ``schema_version``, ``channels``, ``G`` (the
     fields of :class:`~aerobat.design.bounds.DisturbanceBound`, ``margin``,
@@ -125,7 +130,9 @@ class Bounds(JsonArtefact):
     ...]} (a file without it is from the model, so files written before measured bounds
     existed read unchanged, with the same hash), and ``hang_stability`` (those of
     :class:`HangStability`; a key added to schema_version 1, written by ``aerobat bounds``
-    when it analysed the hang).
+    when it analysed the hang), and ``body_damping`` (those of
+    :meth:`~aerobat.symbolic.aero.body_damping.BodyDamping.to_json`; a key added to
+    schema_version 1, written beside ``hang_stability``).
     """
 
     channels: tuple[str, ...]
@@ -140,6 +147,7 @@ class Bounds(JsonArtefact):
     g_errors: GErrors | None = None
     provenance: Provenance = Provenance()
     hang: HangStability | None = None
+    body_damping: BodyDamping | None = None
 
     KIND: ClassVar[str] = "bounds"
 
@@ -176,6 +184,8 @@ class Bounds(JsonArtefact):
                 "spectral_radius": h.spectral_radius,
                 "stable": h.stable,
             }
+        if self.body_damping is not None:
+            out["body_damping"] = self.body_damping.to_json()
         return out
 
     @classmethod
@@ -229,6 +239,7 @@ class Bounds(JsonArtefact):
             g_errors=_g_errors(f.table("g_simplified"), n) if "g_simplified" in f.data else None,
             provenance=_provenance_from_json(f.table("provenance")) if "provenance" in f.data else Provenance(),
             hang=_hang_from_json(f.table("hang_stability")) if "hang_stability" in f.data else None,
+            body_damping=_damping_from_json(f.table("body_damping")) if "body_damping" in f.data else None,
         )
         f.finish()
         return out
@@ -312,3 +323,34 @@ def _provenance_from_json(p: Fields) -> Provenance:
         logs.append(rec)
     p.finish()
     return Provenance(kind, tuple(logs))
+
+
+def _damping_from_json(f: Fields) -> BodyDamping:
+    """bounds.json's ``body_damping`` table; ``ratio`` and ``rate`` are derived, and checked."""
+    n = len(AXES)
+    if f.texts("axes", n) != AXES:
+        raise f.refuse("axes", f.raw("axes", "a list"), f"must be Aerobat's coordinates {list(AXES)}")
+    if f.texts("units", n) != UNITS:
+        raise f.refuse("units", f.raw("units", "a list"), f"must be {list(UNITS)}")
+    d = BodyDamping(
+        model=f.text("model"),
+        strip_model=np.array(f.numbers("strip_model", n)),
+        blade_element=np.array(f.numbers("blade_element", n, lo=0.0)),
+        broadside_coefficient=f.number("broadside_coefficient", lo=0.0),
+        body_inertia=np.array(f.numbers("body_inertia", n, lo=0.0)),
+    )
+    if not np.all(d.body_inertia > 0):
+        raise f.refuse("body_inertia", d.body_inertia.tolist(), "must be 6 numbers > 0 [kg, kg m^2]")
+    ratio = f.raw("ratio", "6 numbers or null")
+    expected = d.to_json()["ratio"]
+
+    def same(a: Any, b: float | None) -> bool:
+        return a is None if b is None else isinstance(a, int | float) and bool(np.isclose(a, b, rtol=1e-12))
+
+    if not isinstance(ratio, list) or len(ratio) != n or not all(map(same, ratio, expected)):
+        raise f.refuse("ratio", ratio, f"must be strip_model / blade_element = {expected}")
+    if not np.allclose(f.numbers("rate", n), d.rate, rtol=1e-12, atol=0.0):
+        raise f.refuse("rate", f.raw("rate", "6 numbers"), f"must be strip_model / body_inertia = {d.rate.tolist()}")
+    f.text("method")
+    f.finish()
+    return d

@@ -1,5 +1,6 @@
-"""The swing damper (an option of the design, on by default: 15, 1, 1 1/s): the guard damps Aerobat's swing
-in its bands by moving, as a hand damps a pendulum (docs/design.md, "Swing damper").
+"""The swing damper (an option of the design, off by default; 15, 1, 1 1/s on a rig with markers on
+Aerobat): the guard damps Aerobat's swing in its bands by moving, as a hand damps a pendulum
+(docs/design.md, "Swing damper"). The default preset's wings damp its roll swing themselves.
 
 Aerobat's pose is relative to the guard's mount, so a guard roll acceleration alpha_g enters
 Aerobat's relative roll theta as a base excitation: I theta'' = -k theta - I alpha_g + (the

@@ -102,20 +102,28 @@ class BodyDamping:
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, Any]:
-        """The ``body_damping`` entry of ``model.json`` and ``bounds.json``."""
+        """The ``body_damping`` entry of ``bounds.json`` (ratio and rate are derived; a ratio
+        without a reference, on body x, is null)."""
         return {
             "model": self.model,
             "axes": list(AXES),
             "units": list(UNITS),
             "strip_model": [float(v) for v in self.strip_model],
             "blade_element": [float(v) for v in self.blade_element],
-            "ratio": [float(v) for v in self.ratio],
-            "rate": [float(v) for v in self.rate],
             "broadside_coefficient": self.broadside_coefficient,
-            "method": "cycle-mean aerodynamic generalized force under a constant body rate, guard and body "
-            "held at the mount, lag states on their periodic orbit; reference: quasi-steady blade elements "
-            "1/2 rho C_N A u_n|u_n| on the wing corners",
+            "body_inertia": [float(v) for v in self.body_inertia],
+            "ratio": [None if np.isnan(v) else float(v) for v in self.ratio],
+            "rate": [float(v) for v in self.rate],
+            "method": METHOD,
         }
+
+
+#: how the numbers were found (bounds.json's ``body_damping.method``)
+METHOD = (
+    "cycle-mean aerodynamic generalized force under a constant body rate (0.02 m/s, 0.2 rad/s; central "
+    "difference), guard and body held at the mount, lag states on their periodic orbit; reference: "
+    "quasi-steady blade elements 1/2 rho C_N A u_n|u_n| on the wing corners"
+)
 
 
 def _body_inertia(model: Model, samples: int = 64) -> np.ndarray:

@@ -98,8 +98,10 @@ def test_design_json_carries_rechecked_certificates(demo_build) -> None:
     assert d.config_hash == b.config_hash
     assert [c.channel for c in d.observer] == list(b.channels)
     # the hang's stability analysed and recorded (tests/design/test_floquet.py: on the default
-    # preset a roll swing, 1.033 per cycle, that the design's swing damper holds)
-    assert b.hang is not None and not b.hang.stable and b.hang.mode == "body_roll" and b.hang.orbit_residual < 1e-8
+    # preset a slow yaw swing with the guard held, 1.0026 per cycle, that the closed loop holds)
+    assert b.hang is not None and not b.hang.stable and b.hang.mode == "body_yaw" and b.hang.orbit_residual < 1e-8
+    # and beside it the wings' damping of the body against blade elements (tests/symbolic/test_body_damping.py)
+    assert b.body_damping is not None and b.body_damping.ratio[3] == pytest.approx(1.0, abs=0.1)
     for ch in d.observer:
         for obs in (ch.continuous, ch.discrete):
             cert = obs.certificate
@@ -124,21 +126,22 @@ def test_bounds_and_design_from_files(demo_build, tmp_path: Path, capsys) -> Non
     assert not out2.exists()
     assert main(["design", "--bounds", str(tmp_path / "missing.json"), "--out", str(out2)]) == 1
     assert "run `aerobat bounds` first" in capsys.readouterr().err
-    # bounds that record an unstable hang (the default preset's): with the default spec the
-    # design says its swing damper damps it; with the damper off it warns that nothing does
+    # bounds that record an unstable hang (the default preset's, guard held): with the default
+    # spec (the swing damper off) the design warns that its observer and controller add no
+    # damping and says to fly it; with the swing damper on it says the damper damps it
     assert main(["design", "--bounds", str(build / "bounds.json"), "--out", str(tmp_path / "d")]) == 0
+    err = capsys.readouterr().err
+    assert "UNSTABLE, largest Floquet multiplier 1.0026" in err and "simulate the design to see whether" in err
+    on = tmp_path / "on.toml"
+    on.write_text("swing_damping_roll = 15.0\nswing_damping_pitch = 1.0\nswing_damping_yaw = 1.0\n")
+    assert (
+        main(["design", "--bounds", str(build / "bounds.json"), "--spec", str(on), "--out", str(tmp_path / "u")]) == 0
+    )
     cap = capsys.readouterr()
     assert (
-        "UNSTABLE, largest Floquet multiplier 1.0330" in cap.out and "swing damper (swing_damping_roll = 15" in cap.out
+        "UNSTABLE, largest Floquet multiplier 1.0026" in cap.out and "swing damper (swing_damping_roll = 15" in cap.out
     )
     assert "warning" not in cap.err
-    off = tmp_path / "off.toml"
-    off.write_text("swing_damping_roll = 0.0\nswing_damping_pitch = 0.0\nswing_damping_yaw = 0.0\n")
-    assert (
-        main(["design", "--bounds", str(build / "bounds.json"), "--spec", str(off), "--out", str(tmp_path / "u")]) == 0
-    )
-    err = capsys.readouterr().err
-    assert "UNSTABLE, largest Floquet multiplier 1.0330" in err and "do not damp that swing" in err
 
 
 def test_unknown_subcommand_exits_nonzero() -> None:

@@ -33,13 +33,26 @@ def separated(paper_model: Model):
     return trim, held_guard_floquet(paper_model, trim)
 
 
-def test_rubber_damping_alone_leaves_the_roll_swing_unstable(separated) -> None:
+def test_rubber_damping_alone_leaves_a_slow_yaw_swing(separated) -> None:
+    """docs/model.md ("Band damping"): with the wings' counter-torque the roll swing is damped
+    (0.976 per cycle); what is left above 1 is a yaw swing at 142 deg per cycle (the
+    2.17 / 3.33 Hz combination resonance with the 5.5 Hz gait), 1.0026 per cycle with the
+    guard held: it doubles in about 49 s."""
     _, fl = separated
-    # the numbers docs/model.md ("Band damping") reports for this preset
     assert fl.orbit_residual < 1e-8
-    assert not fl.stable and fl.modes[0] == "body_roll"
-    assert 1.01 < fl.spectral_radius < 1.06
+    assert not fl.stable and fl.modes[0] == "body_yaw"
+    assert 1.0 < fl.spectral_radius < 1.01
     assert "UNSTABLE" in fl.summary() and fl.doubling_cycles is not None
+    roll = [abs(m) for m, mode in zip(fl.multipliers, fl.modes, strict=True) if mode == "body_roll"]
+    assert roll and max(roll) < 0.99
+
+
+def test_the_planar_span_coupling_left_the_roll_swing_unstable(paper_config) -> None:
+    """The model before the fade: the wings' roll damping cancelled (tests/symbolic/
+    test_body_damping.py), the roll swing grew by 3.3 % per cycle with the guard held."""
+    model = derive(paper_config.with_aero(span_coupling="planar"))
+    fl = held_guard_floquet(model, free_body_trim(model))
+    assert fl.modes[0] == "body_roll" and 1.01 < fl.spectral_radius < 1.06
 
 
 def test_multiplier_is_the_growth_of_a_perturbation(paper_model: Model, separated) -> None:
@@ -49,9 +62,9 @@ def test_multiplier_is_the_growth_of_a_perturbation(paper_model: Model, separate
     f, _ = held_guard_dynamics(paper_model, trim, fl.frequency)
     n_steps, cycles = 400, 60
     run = rk4_accumulate(f, 1.0 / (fl.frequency * n_steps), cycles * n_steps, "run", "step")
-    roll = co.BODY.index(co.INDEX["body_roll"])
+    yaw = co.BODY.index(co.INDEX["body_yaw"])
     s0 = fl.orbit.copy()
-    s0[roll] += 1e-5  # rad: linear regime (the swing stays below 1e-3 rad over 60 cycles)
+    s0[yaw] += 1e-5  # rad: linear regime (the swing stays below 1e-3 rad over 60 cycles)
     S = np.array(run(s0, 0.0)[0])
     phase0 = S[:, n_steps - 1 :: n_steps]  # the state after each whole cycle
     dev = np.linalg.norm(phase0[: 2 * len(co.BODY)] - fl.orbit[: 2 * len(co.BODY), None], axis=0)
@@ -62,7 +75,7 @@ def test_multiplier_is_the_growth_of_a_perturbation(paper_model: Model, separate
 
 
 def test_lateral_damping_above_the_threshold_stabilises(paper_model: Model) -> None:
-    """docs/model.md: the swing needs about 5.4 mN s/m of lateral band damping; 10 mN s/m is stable."""
+    """docs/model.md: 10 mN s/m of lateral band damping makes the hang stable with the guard held."""
     cfg = paper_model.config
     damped = dataclasses.replace(cfg, bands=tuple(dataclasses.replace(b, lateral_damping=0.01) for b in cfg.bands))
     model = derive(damped)
@@ -84,7 +97,7 @@ def test_the_hang_record_round_trips_through_bounds_json(separated, paper_bounds
     b = dataclasses.replace(paper_bounds, hang=fl.record())
     data = json.loads(json.dumps(b.to_json()))
     h = data["hang_stability"]
-    assert h["stable"] is False and h["mode"] == "body_roll" and len(h["multipliers"]) == 4
+    assert h["stable"] is False and h["mode"] == "body_yaw" and len(h["multipliers"]) == 4
     back = Bounds.from_json(data)
     assert back.hang == b.hang and back == b
     assert back.hang.spectral_radius == pytest.approx(fl.spectral_radius, rel=1e-12)
@@ -122,3 +135,21 @@ def test_the_bounds_stage_records_the_hang(separated, paper_model: Model, paper_
     held = run_bounds(paper_model, DesignSpec(G_method="held_body"), stability=False)
     assert held.hang is None and held.trim.method == HELD_BODY
     assert hang_stability(paper_model, held.trim) is None
+
+
+@pytest.mark.slow
+def test_the_body_damping_record_round_trips_and_a_tampered_one_is_refused(paper_model, paper_bounds) -> None:
+    """bounds.json's body_damping (beside hang_stability): read back equal; its derived
+    ratio must be the quotient it records."""
+    from aerobat.symbolic.aero.body_damping import body_damping
+
+    b = dataclasses.replace(paper_bounds, body_damping=body_damping(paper_model))
+    data = json.loads(json.dumps(b.to_json()))
+    d = data["body_damping"]
+    assert d["axes"][3] == "body_roll" and d["ratio"][0] is None  # no reference along body x
+    back = Bounds.from_json(data)
+    assert back.body_damping is not None and b.body_damping is not None
+    assert np.array_equal(back.body_damping.strip_model, b.body_damping.strip_model)
+    d["ratio"][3] = 2.0 * d["ratio"][3]
+    with pytest.raises(ArtefactError, match=re.escape("must be strip_model / blade_element")):
+        Bounds.from_json(data)

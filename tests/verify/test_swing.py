@@ -1,6 +1,8 @@
-"""The swing damper (aerobat.design.law.swing): its filters, and the closed loop on the preset
-whose hang is unstable (the default preset: Floquet multiplier 1.033 per gait cycle with the guard
-held, tests/design/test_floquet.py), with and without it."""
+"""The swing damper (aerobat.design.law.swing): its filters; the default preset's hang held by
+the closed loop without it (the wings damp Aerobat's roll, tests/symbolic/test_body_damping.py);
+and the closed loop of the model whose roll swing grows, the planar span coupling (Floquet
+multiplier 1.033 per gait cycle with the guard held, tests/design/test_floquet.py), with and
+without it."""
 
 from __future__ import annotations
 
@@ -26,11 +28,11 @@ def damper(gains=(1.0, 1.0, 1.0)) -> SwingDamper:
     return SwingDamper(np.array(gains, float), 31.4, TS, FG)
 
 
-def test_on_by_default_and_gains_are_checked() -> None:
-    d = SwingDamper.from_spec(DesignSpec(), FG)  # the default spec: 15 / 1 / 1 1/s
-    assert d is not None and d.gains.tolist() == [15.0, 1.0, 1.0]
-    off = DesignSpec(swing_damping_roll=0.0, swing_damping_pitch=0.0, swing_damping_yaw=0.0)
-    assert SwingDamper.from_spec(off, FG) is None  # every gain 0: the law without it
+def test_off_by_default_and_gains_are_checked() -> None:
+    off = DesignSpec()  # the default spec: every gain 0, the law without it
+    assert SwingDamper.from_spec(off, FG) is None
+    on = SwingDamper.from_spec(DesignSpec(swing_damping_roll=15.0, swing_damping_pitch=1.0, swing_damping_yaw=1.0), FG)
+    assert on is not None and on.gains.tolist() == [15.0, 1.0, 1.0]
     assert SwingDamper.from_spec(dataclasses.replace(off, swing_damping_yaw=1.0), FG) is not None
     with pytest.raises(ConfigError, match="swing_damping_roll"):
         DesignSpec(swing_damping_roll=-1.0)
@@ -90,26 +92,56 @@ def test_add_to_drives_the_attitude_acceleration_references_and_lets_go_without_
     assert np.allclose(d.add_to(np.zeros(18), np.array([0.1, 0.1, 0.1])), 0.0, atol=1e-15)
 
 
-def swing_peaks(r) -> np.ndarray:
-    """Aerobat's peak relative roll [deg] in each second of the run (about its mean after 1 s)."""
-    t, roll = r.t, r.body[:, 3]
-    mean = roll[t > 1].mean()
-    return np.degrees([np.abs(roll[(t >= a) & (t < a + 1)] - mean).max() for a in range(round(t[-1]))])
+def swing_peaks(r, axis: int = 3, window: float = 1.0) -> np.ndarray:
+    """Aerobat's peak relative angle [deg] on body ``axis`` (3 roll, 5 yaw) in each ``window``
+    [s] of the run (about its mean after 1 s)."""
+    t, angle = r.t, r.body[:, axis]
+    mean = angle[t > 1].mean()
+    starts = np.arange(0.0, t[-1] - 1e-9, window)
+    return np.degrees([np.abs(angle[(t >= a) & (t < a + window)] - mean).max() for a in starts])
 
 
 @pytest.mark.slow
-def test_the_damper_holds_the_swing_that_grows_without_it(paper_model, paper_design) -> None:
-    """hover, 20 s, default preset. Without the damper (its gains 0) the swing grows
-    at the held-guard rate, 0.18 1/s (ln 1.033 x 5.5 Hz): measured 0.22 deg in the second
-    second, 5.1 deg in the last, so the test asks for 10x. With K_roll = 15 1/s, K_yaw = 1 1/s
-    and K_pitch = 1 1/s (the default spec; docs/design.md, "Swing damper") it stays near the sensors' noise: measured at most 0.28 deg
-    in any second after the first, 0.15 deg in the last; the hover meets the 5 mm target
-    (measured 3.36 mm, against 3.52 mm without, with the earlier default position loops at
-    4 rad/s) with less of the lift at its limit (27 % of the periods against 35 %)."""
-    model, design = paper_model, paper_design
+def test_the_default_hang_holds_without_the_swing_damper(paper_model, paper_design) -> None:
+    """The paper's premise: the guard senses only its own pose and IMU. hover, 60 s, the
+    default design (no swing damper). With the guard held the hang has a slow yaw swing,
+    1.0026 per cycle, which would grow 2.2x in 60 s; the flying guard yields to it: Aerobat's
+    peak roll and yaw per 10 s stay below 1 deg with no growth (measured on a 90 s run: yaw
+    0.26-0.50 deg, roll 0.32-0.42 deg; docs/model.md, "The rubber alone"), and the position
+    error after the settling meets the 5 mm target (measured 1.70 mm on the 20 s hover)."""
+    assert paper_design.spec.swing_damping_roll == paper_design.spec.swing_damping_yaw == 0.0
+    scenario = dataclasses.replace(load_scenario("hover"), duration=60.0)
+    r = Simulator.build(paper_model, paper_design).run(scenario)
+    roll, yaw = swing_peaks(r, 3, 10.0), swing_peaks(r, 5, 10.0)
+    assert roll.max() < 1.0 and yaw.max() < 1.0
+    assert roll[-1] < 1.5 * roll[1] and yaw[-1] < 2.0 * max(yaw[1], 0.2)  # no growth beyond the noise's level
+    assert metrics(r, paper_design)["rms_position_m"] < 5e-3
+
+
+@pytest.fixture(scope="module")
+def planar(paper_config):
+    """(model, design) of the default preset with the planar span coupling, whose roll swing
+    grows with the guard held (1.033 per cycle): the case the swing damper was made for."""
+    from aerobat.design.pipeline import run_bounds, run_design
+    from aerobat.symbolic.model import derive
+
+    model = derive(paper_config.with_aero(span_coupling="planar"))
+    return model, run_design(run_bounds(model, DesignSpec(), stability=False), DesignSpec())
+
+
+@pytest.mark.slow
+def test_the_damper_holds_the_swing_that_grows_without_it(planar) -> None:
+    """hover, 20 s, planar span coupling. Without the damper the swing grows at the
+    held-guard rate, 0.18 1/s (ln 1.033 x 5.5 Hz): measured 0.22 deg in the second second,
+    5.1 deg in the last, so the test asks for 10x. With K_roll = 15 1/s, K_yaw = 1 1/s and
+    K_pitch = 1 1/s (docs/design.md, "Swing damper") it stays near the sensors' noise:
+    measured at most 0.28 deg in any second after the first, 0.15 deg in the last; the hover
+    meets the 5 mm target with less of the lift at its limit (27 % of the periods against
+    35 %, with the earlier position loops at 4 rad/s)."""
+    model, design = planar
     scenario = load_scenario("hover")
-    free = Simulator.build(model, with_swing_damper(design, 0.0, 0.0, 0.0)).run(scenario)
-    damped_design = design
+    free = Simulator.build(model, design).run(scenario)
+    damped_design = with_swing_damper(design, 15.0, 1.0, 1.0)
     damped = Simulator.build(model, damped_design).run(scenario)
     p_free, p_damped = swing_peaks(free), swing_peaks(damped)
     assert p_free[-1] > 10 * p_free[1]
@@ -123,16 +155,16 @@ def test_the_damper_holds_the_swing_that_grows_without_it(paper_model, paper_des
 
 
 @pytest.mark.slow
-def test_damping_pitch_too_holds_the_half_gait_pitch_swing(paper_model, paper_design) -> None:
-    """hover, 60 s, default preset, K_roll = 15 1/s and K_yaw = 1 1/s, with and without the
-    pitch channel. Aerobat's peak relative pitch about its mean (wingbeat included) in the
-    last 10 s: 9.3 deg with K_pitch = 1 1/s against 11.0 deg without, both below the first
-    10 s (12.7 and 14.0 deg), and the hover after 20 s 1.13 mm against 1.24 mm RMS
-    (measured). With the position loops at 4 rad/s (the earlier default) the half-gait
-    pitch swing grew without the pitch channel, 15.3 deg in the first 10 s to 29.6 deg in
-    the last (docs/design.md, "Swing damper"); at 3 rad/s it no longer grows, and the
-    channel still takes a sixth off it."""
-    model, design = paper_model, paper_design
+def test_damping_pitch_too_holds_the_half_gait_pitch_swing(planar) -> None:
+    """hover, 60 s, planar span coupling, K_roll = 15 1/s and K_yaw = 1 1/s, with and
+    without the pitch channel. Aerobat's peak relative pitch about its mean (wingbeat
+    included) in the last 10 s: 9.3 deg with K_pitch = 1 1/s against 11.0 deg without, both
+    below the first 10 s (12.7 and 14.0 deg), and the hover after 20 s 1.13 mm against
+    1.24 mm RMS (measured). With the position loops at 4 rad/s (the earlier default) the
+    half-gait pitch swing grew without the pitch channel, 15.3 deg in the first 10 s to
+    29.6 deg in the last (docs/design.md, "Swing damper"); at 3 rad/s it no longer grows,
+    and the channel still takes a sixth off it."""
+    model, design = planar
     scenario = dataclasses.replace(load_scenario("hover"), duration=60.0)
     runs = {}
     for k_pitch in (0.0, 1.0):
