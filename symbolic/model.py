@@ -27,6 +27,7 @@ from aerobat.errors import ArtefactError
 from aerobat.io import atomic_folder, read_json_artefact, write_json
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.added_mass import added_mass_bodies
+from aerobat.symbolic.aero.diagnostics import domain_report
 from aerobat.symbolic.aero.strips import strip_layout
 from aerobat.symbolic.bands import band_potential, band_rayleigh
 from aerobat.symbolic.gait import Gait, fit_gait
@@ -282,8 +283,6 @@ def model_json(model: Model) -> dict[str, Any]:
 
 def _domain_entry(model: Model) -> dict[str, Any]:
     """The gait's incidence against the aerodynamic model's domain (diagnostics.py)."""
-    from aerobat.symbolic.aero.diagnostics import domain_report  # it imports this module
-
     return domain_report(model, warn=False).to_json()
 
 

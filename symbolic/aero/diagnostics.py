@@ -28,20 +28,35 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import casadi as ca
 import numpy as np
 
+from aerobat.config import Config
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.models import Domain
 from aerobat.symbolic.aero.select import make_strip_model
 from aerobat.symbolic.aero.strips import strip_kinematics, strip_layout
-from aerobat.symbolic.model import Model
+from aerobat.symbolic.gait import Gait
+from aerobat.symbolic.kinematics import KinematicTree
 
 NU_AIR = 1.5e-5  # m^2/s, kinematic viscosity of air at about 20 C
 THRESHOLD = 0.10  # weighted fraction of the cycle outside the domain that warns (module docstring)
 SAMPLES = 400  # time samples per gait cycle
+
+
+class Model(Protocol):
+    """What the report reads of a derived model (:class:`aerobat.symbolic.model.Model`, which
+    writes the report into its model.json, so this module does not import it)."""
+
+    config: Config
+    gait: Gait
+
+    @property
+    def tree(self) -> KinematicTree: ...
+
+    def __getitem__(self, name: str) -> ca.Function: ...
 
 
 class DomainWarning(UserWarning):

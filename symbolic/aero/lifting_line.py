@@ -151,8 +151,23 @@ class LiftingLine:
         else:
             y = _modal_solve(self._m, ca.DM(self._m["P_u"]) @ u_n + ca.DM(self._m["P_z"]) @ xi, coupling)
             a = ca.DM(self._m["V"]) @ y
-            Gamma = ca.DM(self._m["SV"]) @ y
             w = coupling * (ca.DM(self._m["WV"]) @ y)
+            # the collocation itself, S a = diag(pi c) (Phi_0 q + Psi xi): Gamma strip by strip
+            # from q instead of a second dense product
+            wg = self.wagner
+            pc = np.pi * np.asarray(self.chords, float)
+            q = u_n - w
+            Gamma = ca.vertcat(
+                *[
+                    float(pc[i])
+                    * (
+                        (1.0 - wg.psi1 - wg.psi2) * q[i]
+                        + wg.psi1 * wg.eps1 * xi[2 * i]
+                        + wg.psi2 * wg.eps2 * xi[2 * i + 1]
+                    )
+                    for i in range(self.n)
+                ]
+            )
         qeff = u_n - w
         rate = 2.0 * U / ca.DM(np.asarray(self.chords, float))
         wg = self.wagner
