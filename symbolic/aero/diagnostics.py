@@ -46,7 +46,7 @@ THRESHOLD = 0.10  # weighted fraction of the cycle outside the domain that warns
 SAMPLES = 400  # time samples per gait cycle
 
 
-class Model(Protocol):
+class DerivedModel(Protocol):
     """What the report reads of a derived model (:class:`aerobat.symbolic.model.Model`, which
     writes the report into its model.json, so this module does not import it)."""
 
@@ -156,7 +156,7 @@ class DomainReport:
         }
 
 
-def strip_flow(model: Model, samples: int = SAMPLES) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def strip_flow(model: DerivedModel, samples: int = SAMPLES) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(|alpha| [deg], Re, U [m/s]), each (strips x samples), over one gait cycle with the
     body held at its mount (module docstring)."""
     cfg = model.config
@@ -175,15 +175,15 @@ def strip_flow(model: Model, samples: int = SAMPLES) -> tuple[np.ndarray, np.nda
     return alpha, U * chords[:, None] / NU_AIR, U
 
 
-_CACHE: dict[int, tuple[Model, DomainReport]] = {}
+_CACHE: dict[int, tuple[DerivedModel, DomainReport]] = {}
 
 
-def domain_report(model: Model, warn: bool = True) -> DomainReport:
+def domain_report(model: DerivedModel, warn: bool = True) -> DomainReport:
     """The gait's incidence and Reynolds number per strip against the model's domain.
 
     Parameters
     ----------
-    model : Model
+    model : DerivedModel
         The derived model; its ``[aero] model`` selects the :class:`Domain`.
     warn : bool
         Issue a :class:`DomainWarning` (a ``UserWarning``, with the numbers) when more
@@ -206,7 +206,7 @@ def domain_report(model: Model, warn: bool = True) -> DomainReport:
     return report
 
 
-def _report(model: Model) -> DomainReport:
+def _report(model: DerivedModel) -> DomainReport:
     cfg = model.config
     strips = strip_layout(cfg)
     domain = make_strip_model(cfg, strips).domain

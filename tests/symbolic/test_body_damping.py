@@ -64,6 +64,17 @@ def test_the_reference_is_the_quasi_steady_models_damping_at_its_broadside_coeff
         assert measured[k] == pytest.approx(ref[k], rel=0.02), name
 
 
+def test_without_the_lag_the_model_is_the_reference_on_every_axis(paper_config) -> None:
+    """Wagner's lag off (psi_1 = psi_2 = 0): at the gait's broadside incidence (span coupling
+    near 0) the separated strip is the quasi-steady normal force 1/2 rho (eta K_v) A u_n|u_n|
+    (Gamma = pi c u_n, the |u_t| term small), so its damping is the reference's on every axis
+    (measured 1.00-1.02): what remains between them with the lag on (0.78-1.00) is the lag."""
+    model = derive(paper_config.with_aero(wagner_psi1=0.0, wagner_psi2=0.0))
+    d = body_damping(model)
+    for k in ROTATING:
+        assert d.ratio[k] == pytest.approx(1.0, abs=0.03), AXES[k]
+
+
 def test_the_planar_span_coupling_cancels_the_roll_damping(paper_config) -> None:
     """The model before the fade (Prandtl's straight line at every incidence) takes the
     roll damping below the band (it measured negative: the downwash reverses the circulation
