@@ -227,12 +227,18 @@ class Config:
 
     def digest(self) -> str:
         """SHA-256 of the canonical JSON of the resolved configuration, without the fields
-        of :data:`DIGEST_OMITTED_AT_DEFAULT` that are at their default (options added later
-        that leave the model as it was keep the hashes of the files made before them)."""
+        of :data:`DIGEST_OMITTED_AT_DEFAULT` that are at their default and without
+        ``aero.span_coupling`` where it leaves the model as it was (another model than
+        ``separated``, or ``"planar"``): options added later that leave the model as it was
+        keep the hashes of the files made before them."""
         d = self.to_dict()
         for table, key, default in DIGEST_OMITTED_AT_DEFAULT:
             if d[table][key] == default:
                 del d[table][key]
+        # the span coupling shapes only the separated-flow model; "planar" is that model as it
+        # was before the option: both leave the model, and so the hash, as it was
+        if d["aero"]["model"] != "separated" or d["aero"]["span_coupling"] == "planar":
+            del d["aero"]["span_coupling"]
         text = json.dumps(d, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 

@@ -124,8 +124,8 @@ def test_hover_bounds_lie_within_the_model_and_cover_the_truth(hover, paper_desi
     model = np.array([ch.spec.G_bar for ch in paper_design.observer])
     assert np.all(measured >= true_peak), (measured, true_peak)
     # the model's bound covers the truth as well; on the channels the log resolves (x, z,
-    # pitch) the measured one is the more conservative on this preset (measured 1.64, 5.26,
-    # 0.34 against the model's 1.31, 3.18, 0.21 and the truth's 1.0, 2.7, 0.13), on the
+    # pitch) the measured one is the more conservative on this preset (measured 1.78, 5.32,
+    # 0.30 against the model's 1.51, 3.25, 0.29 and the truth's 1.03, 2.65, 0.14), on the
     # others the log keeps the model's
     assert np.all(model >= true_peak), (model, true_peak)
     unresolved = np.array([not s.resolved for s in ident.stats])
@@ -171,7 +171,7 @@ def test_dropped_frames_noise_and_latency_keep_the_bounds_covering(sim, paper_mo
     """10 % of the frames lost at random, a 100 ms outage and 8 ms latency (told to the
     identification through the sensor spec): the rows not valid are not used (one update
     per frame received), and the measured bounds still cover the true peak |G| on every
-    channel but y."""
+    channel."""
     base = load_scenario("hover").sensors
     sensors = dataclasses.replace(base, mocap_loss_probability=0.1, mocap_latency=0.008, seed=4)
     r, log = _run(sim, sensors=sensors, dropouts=(Dropout(2.0, 0.1),))
@@ -181,12 +181,11 @@ def test_dropped_frames_noise_and_latency_keep_the_bounds_covering(sim, paper_mo
     assert ident.stats[0].updates <= frames < int(log.valid[:, 0].sum())
     true_peak = _true_G(r, ident.window).max(axis=0)
     measured = np.array(ident.bounds.design_G_bar)
-    # but y: with frames lost the log resolves y (the reaction of Aerobat's damped swing)
-    # and its bound falls short of the truth (measured 0.029 against 0.033 N/s); the
-    # model's (0.159) covers it
-    covered = np.arange(6) != 1
-    assert np.all(measured[covered] >= true_peak[covered]), (measured, true_peak)
-    assert ident.stats[1].resolved and measured[1] < true_peak[1]
+    assert np.all(measured >= true_peak), (measured, true_peak)
+    # y: with frames lost its reaction (true peak 0.035 N/s, Aerobat's swing, which the
+    # wings damp) is not resolved from the noise, so its bound is the model's (0.163 N/s,
+    # measured), which covers it
+    assert not ident.stats[1].resolved
     for j in (0, 2):  # as on the clean hover (pitch: its upper end short of the truth)
         s = ident.stats[j]
         assert s.resolved and s.peak.lower <= true_peak[j] <= s.peak.upper, s

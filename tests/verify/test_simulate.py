@@ -54,11 +54,14 @@ def test_without_aerodynamics_and_noise_the_loop_converges_from_the_recover_offs
     (measured: 1.9 mm, 0.59 deg, the flapping-frequency shaking). 24 s: the position
     error's integral and the observer's own integrating x_3 make a slow, decaying swing
     of the horizontal position (period about 8 s, halving in about 4 s; 4.3 mm at 12 s,
-    1.2 mm at 20 s), docs/observer.md, "Integral action"."""
+    1.2 mm at 20 s), docs/observer.md, "Integral action". Without aerodynamics nothing but
+    the rubber damps Aerobat's swing in its bands (the wings' counter-torque is gone), so
+    this loop flies with the swing damper on (K = 15, 1, 1 1/s; docs/design.md, "Swing
+    damper"): the default preset's wings make it unnecessary there."""
     cfg = load_config("paper")
     cfg = cfg.with_aero(model="none")
     model = derive(cfg)
-    spec = DesignSpec()
+    spec = DesignSpec(swing_damping_roll=15.0, swing_damping_pitch=1.0, swing_damping_yaw=1.0)
     design = run_design(run_bounds(model, spec), spec)
     sc = load_scenario("recover")
     sc = dataclasses.replace(
