@@ -79,10 +79,11 @@ def random_state(rng: np.random.Generator, scale: float = 1.0) -> tuple[np.ndarr
 
 @pytest.fixture(scope="session")
 def paper_bounds(paper_model: Model) -> Bounds:
-    """The bounds of the default preset with the default spec (what bounds.json holds)."""
+    """The bounds of the default preset with the default spec (what bounds.json holds but
+    the hang's stability, which tests/design/test_floquet.py analyses)."""
     from aerobat.design.pipeline import DesignSpec, run_bounds
 
-    return run_bounds(paper_model, DesignSpec())
+    return run_bounds(paper_model, DesignSpec(), stability=False)
 
 
 @pytest.fixture(scope="session")

@@ -122,17 +122,19 @@ def test_a_tampered_hang_record_is_refused(separated, paper_bounds, key: str, va
         Bounds.from_json(data)
 
 
-def test_the_bounds_stage_records_the_hang(separated, paper_model: Model, paper_bounds) -> None:
-    """run_bounds analyses the hang itself (what ``aerobat bounds`` writes); stability=False
-    leaves it out, and a held body has no hang to analyse."""
+def test_the_bounds_stage_records_the_hang(separated, paper_model: Model) -> None:
+    """run_bounds analyses the hang itself (what ``aerobat bounds`` writes, tests/cli/test_cli.py)
+    with :func:`hang_stability`; a held body has no hang to analyse, and stability=False
+    leaves it out."""
     from aerobat.design.floquet import hang_stability
     from aerobat.design.pipeline import DesignSpec, run_bounds
     from aerobat.design.trim import HELD_BODY
 
-    _, fl = separated
-    assert paper_bounds.hang == fl.record()
-    assert "doubles every" in paper_bounds.hang.report() and paper_bounds.hang.report() == fl.summary()
-    held = run_bounds(paper_model, DesignSpec(G_method="held_body"), stability=False)
+    trim, fl = separated
+    rec = hang_stability(paper_model, trim)
+    assert rec == fl.record() and rec is not None
+    assert "doubles every" in rec.report() and rec.report() == fl.summary()
+    held = run_bounds(paper_model, DesignSpec(G_method="held_body"))
     assert held.hang is None and held.trim.method == HELD_BODY
     assert hang_stability(paper_model, held.trim) is None
 
