@@ -93,7 +93,7 @@ class Range(Rule):
 
 @dataclass(frozen=True, init=False)
 class OneOf(Rule):
-    """One of the given strings."""
+    """One of the given strings; on an array of strings, every entry, each at most once."""
 
     choices: tuple[str, ...]
 
@@ -104,6 +104,10 @@ class OneOf(Rule):
         return "one of " + ", ".join(self.choices)
 
     def problem(self, value: Any, unit: str) -> str | None:
+        if isinstance(value, tuple):
+            if all(v in self.choices for v in value) and len(set(value)) == len(value):
+                return None
+            return f"entries must be {self.text()}, each at most once"
         return None if value in self.choices else f"must be {self.text()}"
 
 

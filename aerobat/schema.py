@@ -15,7 +15,8 @@ listing them all; nothing is built from an invalid file. ``tools/reference.py`` 
 
 Field types: ``float`` (a finite number; a TOML integer is accepted, a boolean is not),
 ``int``, ``bool``, ``str``, arrays of floats (``tuple[float, float, float]`` of a fixed
-length, or ``tuple[float, ...]``), :data:`Mat3` (3 numbers, its diagonal, or a 3x3 array),
+length, or ``tuple[float, ...]``), arrays of strings (``tuple[str, ...]``), :data:`Mat3`
+(3 numbers, its diagonal, or a 3x3 array),
 a nested schema (a table), ``X | None`` (an optional value or table), ``tuple[X, ...]`` of
 a schema (an array of tables), ``dict[str, X]`` (a table of X, its keys checked by
 :class:`Keys`), and any class with a ``from_toml`` class method (which raises
@@ -167,6 +168,8 @@ def type_name(tp: Any) -> str:
         return _SCALARS[tp]
     if tp == Mat3:
         return "3 floats (the diagonal) or a 3x3 array"
+    if tp == tuple[str, ...]:
+        return "array of strings"
     n = _float_array(tp)
     if n is not None:
         return f"{n} floats" if n else "array of floats"
@@ -233,6 +236,10 @@ def _read_plain(tp: Any, raw: Any) -> Any:
         if not isinstance(raw, tp):
             raise Invalid("must be true or false" if tp is bool else "must be a string", wrong_type=True)
         return raw
+    if tp == tuple[str, ...]:
+        if not (isinstance(raw, list | tuple) and all(isinstance(x, str) for x in raw)):
+            raise Invalid("must be an array of strings", wrong_type=True)
+        return tuple(raw)
     if tp == Mat3:
         rows = [[r if i == j else 0 for j in range(3)] for i, r in enumerate(raw)] if _numbers(raw, 3) else raw
         if not (isinstance(rows, list | tuple) and len(rows) == 3 and all(_numbers(r, 3) for r in rows)):

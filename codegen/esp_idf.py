@@ -145,7 +145,7 @@ def test_vectors(law: OnboardLaw, design: Design, gait_frequency: float, n: int 
     observe(xhat, u, y, valid, dt), with the error integral of integrate(xhat, ref) (what
     aerobat_thrust writes back). ``gait_frequency`` [Hz]: the gait's (the notches')."""
     rng = np.random.default_rng(seed)
-    damper = sw.SwingDamper.from_spec(design.spec, gait_frequency)
+    damper = sw.SwingDamper.from_parameters(law.params, gait_frequency)
     angles, swing_valid = swing_angles(n, float(design.sample_time), gait_frequency, np.random.default_rng(seed + 1))
     t = design.trim
     pose = np.array(t.q_f)[co.GUARD_IN_FREE]
@@ -357,7 +357,7 @@ def build_component(
         if not in_place_safe(gen.source, fn, a, r, off):
             raise ValueError(f"{fn} reads its argument {a} after writing its result {r}: extend the template (a copy)")
     gait_frequency = float(model.config.gait.frequency)
-    swing = swing_parameters(design, gait_frequency)
+    swing = swing_parameters(law.params, gait_frequency)
     vals.update(swing_values(swing))
     vals["SWING_STATE"] = (
         "on: " + ", ".join(f"{k.removeprefix('swing_damping_')} {v:g} 1/s" for k, v in swing["gains_per_s"].items())

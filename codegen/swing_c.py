@@ -10,23 +10,24 @@ from typing import Any
 import numpy as np
 
 from aerobat.codegen.casadi_c import float_literal, float_literals
-from aerobat.design.artefacts import Design
 from aerobat.design.law import NG
 from aerobat.design.law import swing as sw
+from aerobat.design.law.parameters import OnboardParameters
 
 
-def swing_parameters(design: Design, gait_frequency: float) -> dict[str, Any]:
+def swing_parameters(params: OnboardParameters, gait_frequency: float) -> dict[str, Any]:
     """The swing damper as the component holds it (manifest.json's ``swing``): whether it
     is on, its gains [1/s], the rate filter's bandwidth [rad/s], the gait frequency [Hz],
     the harmonics notched and the sections' (b, a) in double
-    (:func:`aerobat.design.law.swing.filter_coefficients`, the Python damper's own)."""
-    spec = design.spec
-    gains = sw.spec_gains(spec)
-    f = sw.filter_coefficients(float(spec.swing_rate_bandwidth), float(design.sample_time), float(gait_frequency))
+    (:func:`aerobat.design.law.swing.filter_coefficients`, the Python damper's own), from
+    the onboard law's parameters (a design's, :meth:`~aerobat.design.law.parameters.OnboardParameters.from_design`)."""
+    gains = dict(zip(sw.GAIN_FIELDS, (float(g) for g in params.swing_gains), strict=True))
+    bandwidth = float(params.swing_rate_bandwidth)
+    f = sw.filter_coefficients(bandwidth, float(params.Ts), float(gait_frequency))
     return {
         "on": any(v > 0 for v in gains.values()),
         "gains_per_s": gains,
-        "bandwidth_rad_s": float(spec.swing_rate_bandwidth),
+        "bandwidth_rad_s": bandwidth,
         "gait_frequency_hz": float(gait_frequency),
         "notch_harmonics": list(sw.NOTCH_HARMONICS),
         "rate": {"b": f.rate[0].tolist(), "a": f.rate[1].tolist()},

@@ -393,8 +393,6 @@ def _controller(bounds: Bounds, spec: DesignSpec, channels: list[ChannelDesign])
         closed_loop_max_real_eig=tuple(checks),
         thrust_vertices=(1 - spec.thrust_uncertainty, 1.0, 1 + spec.thrust_uncertainty),
         Ki=np.array(Ki),
-        integral_band=spec.integral_band,
-        integral_limit=spec.integral_limit,
     )
 
 

@@ -10,8 +10,11 @@ from typing import Any
 import numpy as np
 
 from aerobat.schema import OneOf, Range, check, cross_rule, documented, read, read_toml
+from aerobat.symbolic import coordinates as co
 
 POSITIVE, NONNEGATIVE = Range(0, lo_open=True), Range(0)
+#: the guard's coordinates, the channels of the observer and the controller
+GUARD_CHANNELS = tuple(co.NAMES[i] for i in co.GUARD)
 
 
 @dataclass(frozen=True)
@@ -183,6 +186,62 @@ class DesignSpec:
         "rad/s",
         Range(0, lo_open=True),
         default=31.4,
+    )
+
+    # the onboard law's limits (design/law/): each recorded in design.json and derived into
+    # the law's parameters in one place (OnboardParameters.from_design)
+    position_range: float = documented(
+        "largest |position| of the guard the onboard law takes: a position measurement beyond it is rejected "
+        "(status bit 1) and the position estimate clamped to it (the attitude's range is pi rad)",
+        "m",
+        POSITIVE,
+        default=10.0,
+    )
+    rate_limit_position: float = documented(
+        "clamp of the estimated velocity of the guard on each axis (status bit 4 when it acts)",
+        "m/s",
+        POSITIVE,
+        default=20.0,
+    )
+    rate_limit_attitude: float = documented(
+        "clamp of the estimated roll, pitch and yaw rates (status bit 4 when it acts)",
+        "rad/s",
+        POSITIVE,
+        default=50.0,
+    )
+    innovation_limit_position: float = documented(
+        "largest position innovation |y - xhat_1| in one period that the observer corrects with: beyond it (a "
+        "jump of the measurement) the position estimate is re-anchored on the measurement and its rate and "
+        "disturbance left alone (status bit 16); far beyond the certified error",
+        "m",
+        POSITIVE,
+        default=0.002,
+    )
+    innovation_limit_attitude: float = documented(
+        "the same for the roll, pitch and yaw innovations", "rad", POSITIVE, default=0.035
+    )
+    filtered_compensation: tuple[str, ...] = documented(
+        "the channels whose compensation uses the disturbance estimate low-passed at attitude_bandwidth / 4 "
+        "(xbar_3) instead of the estimate itself: the wings' wingbeat forces cannot be cancelled within the "
+        "thrust limits, so only their slow part is fed forward (design/law/, docs/observer.md, 'Hover')",
+        "",
+        OneOf(*GUARD_CHANNELS),
+        default=("guard_x", "guard_y", "guard_roll", "guard_pitch", "guard_yaw"),
+    )
+    dt_max_factor: float = documented(
+        "the longest period the observer integrates over, as a multiple of sample_time: a longer or "
+        "non-positive dt is clamped (status bit 2)",
+        "",
+        Range(1),
+        default=10.0,
+    )
+    soft_force_weight: float = documented(
+        "weight of the x-force row (target 0) in the cascaded law's allocation, against 1 for lift and the "
+        "moments: the side thrusters push forward only, and without it the allocation may fire both against "
+        "each other",
+        "",
+        POSITIVE,
+        default=0.1,
     )
 
     def __post_init__(self) -> None:

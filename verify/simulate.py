@@ -45,7 +45,7 @@ import numpy as np
 
 from aerobat.design.artefacts import Design
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model, true_disturbance_along
-from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
+from aerobat.design.law import NG, NX, OnboardLaw, OnboardParameters, onboard_law
 from aerobat.design.law.swing import MEASURED as SWING_MEASURED
 from aerobat.design.law.swing import SwingDamper
 from aerobat.design.trim import HoverTrim
@@ -205,7 +205,7 @@ class Simulator:
     def python_controller(self) -> PythonController:
         """The onboard law through CasADi, with the compiled ``tick`` of :meth:`build` and
         the design's swing damper in Python, in double (None when its gains are 0)."""
-        damper = SwingDamper.from_spec(self.design.spec, self.model.config.gait.frequency)
+        damper = SwingDamper.from_parameters(self.law.params, self.model.config.gait.frequency)
         return PythonController(self.law, self.compiled, damper)
 
     def run(
@@ -379,7 +379,7 @@ def run(
     step = FastCall(sim.step)
     p = (perturbation or Perturbation()).vector(len(cfg.thrusters), len(cfg.bands), sim.physical)
     forcing = np.asarray(scenario.forcing.vector() if scenario.forcing else NO_FORCING, float)
-    damper = _damper_of(controller, sim.design)  # None: the law without it (every gain 0)
+    damper = _damper_of(controller, sim.law.params)  # None: the law without it (every gain 0)
     swing_cols = [co.FREE.index(co.INDEX[name]) for name in SWING_MEASURED]
     SW = np.zeros((n, len(swing_cols)))  # Aerobat's true relative roll, pitch, yaw (its markers)
     for k in range(n):
@@ -445,14 +445,13 @@ def run(
     )
 
 
-def _damper_of(controller: Controller, design: Design) -> Damper | None:
-    """The controller's swing damper, at rest, checked against the design's gains: a
-    controller without one flies a design with the damper on only if it says so
+def _damper_of(controller: Controller, params: OnboardParameters) -> Damper | None:
+    """The controller's swing damper, at rest, checked against the design's gains (the
+    law's ``params``, :meth:`~aerobat.design.law.parameters.OnboardParameters.from_design`):
+    a controller without one flies a design with the damper on only if it says so
     (``damper`` None) and its gains are 0."""
-    from aerobat.design.law.swing import spec_gains
-
     damper: Damper | None = getattr(controller, "damper", None)
-    want = np.array(list(spec_gains(design.spec).values()))
+    want = np.array(params.swing_gains, float)
     have = np.zeros(3) if damper is None else np.asarray(damper.gains, float)
     if not np.allclose(have, want, rtol=1e-6, atol=0.0):
         raise SimulationError(

@@ -28,7 +28,9 @@ class ControllerDesign:
     largest real part of the closed loop's eigenvalues with the observer per channel
     [1/s], over the thrust-coefficient scales ``thrust_vertices``; the integral action
     (:mod:`aerobat.design.controller`): Ki [1/s^3] per channel (0: none; a design.json
-    without it has none), integral_band [m] and integral_limit [m s]."""
+    without it has none). The integral's band and clamp are the spec's (``integral_band``,
+    ``integral_limit``): design.json's controller table repeats them beside Ki, and reading
+    refuses a table whose values are not the spec's."""
 
     structure: Structure
     Kp: np.ndarray
@@ -37,10 +39,10 @@ class ControllerDesign:
     closed_loop_max_real_eig: tuple[float, ...]
     thrust_vertices: tuple[float, ...]
     Ki: np.ndarray = field(default_factory=lambda: np.zeros(len(CHANNELS)))
-    integral_band: float = 0.02
-    integral_limit: float = 0.05
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self, spec: DesignSpec) -> dict[str, Any]:
+        """The ``controller`` table of design.json; ``spec``: the design's (the integral's band
+        and clamp, written beside Ki)."""
         return {
             "structure": self.structure.value,
             "Kp": self.Kp.tolist(),
@@ -51,15 +53,16 @@ class ControllerDesign:
         } | (  # written only with integral action: a file without it reads as none
             {
                 "Ki": self.Ki.tolist(),
-                "integral_band": plain(self.integral_band),
-                "integral_limit": plain(self.integral_limit),
+                "integral_band": plain(spec.integral_band),
+                "integral_limit": plain(spec.integral_limit),
             }
             if np.any(self.Ki)
             else {}
         )
 
     @staticmethod
-    def from_json(f: Fields) -> ControllerDesign:
+    def from_json(f: Fields, spec: DesignSpec) -> ControllerDesign:
+        """The ``controller`` table; its integral band and clamp, when there, must be ``spec``'s."""
         names = [s.value for s in Structure]
         structure = f.text("structure")
         if structure not in names:
@@ -74,9 +77,10 @@ class ControllerDesign:
             thrust_vertices=f.numbers("thrust_vertices", lo=0.0),
             # the integral action came later: a file without it has none
             Ki=f.array("Ki", (n,)) if "Ki" in f.data else np.zeros(n),
-            integral_band=f.number("integral_band", positive=True) if "integral_band" in f.data else 0.02,
-            integral_limit=f.number("integral_limit", positive=True) if "integral_limit" in f.data else 0.05,
         )
+        for key in ("integral_band", "integral_limit"):  # written beside Ki: the spec's
+            if key in f.data and f.number(key, positive=True) != getattr(spec, key):
+                raise f.refuse(key, f.data[key], f"must be the spec's {key} = {getattr(spec, key)!r}")
         if not np.all(out.Ki >= 0):
             raise f.refuse("Ki", out.Ki.tolist(), f"must be {n} gains >= 0")
         for key in ("Kp", "Kd"):
@@ -135,17 +139,6 @@ class Design(JsonArtefact):
         """Per channel ``"simplified"`` or ``"exact"``: the g the onboard law evaluates."""
         return tuple(self.law_g.uses) if self.law_g is not None else ("exact",) * len(self.observer)
 
-    @property
-    def tilt_limit(self) -> float:
-        """The cascaded law's tilt limit [rad]: the hover envelope of the spec."""
-        return float(self.spec.tilt)
-
-    @property
-    def tilt_filter_bandwidth(self) -> float:
-        """w_f [rad/s] of the low-passed disturbance estimate xbar_3: a quarter of the
-        attitude bandwidth (the spec's ``attitude_bandwidth``)."""
-        return float(self.spec.attitude_bandwidth) / 4
-
     def to_json(self) -> dict[str, Any]:
         """The content of design.json."""
         out: dict[str, Any] = {
@@ -156,7 +149,7 @@ class Design(JsonArtefact):
             "spec": spec_to_json(self.spec),
             "trim": trim_to_json(self.trim),
             "observer": [ch.to_json() for ch in self.observer],
-            "controller": self.controller.to_json(),
+            "controller": self.controller.to_json(self.spec),
         }
         if self.law_g is not None:
             out["law_g"] = asdict(self.law_g)
@@ -186,7 +179,7 @@ class Design(JsonArtefact):
                 raise ArtefactError(
                     f"{source}: {t.path}.discrete.Ts = {ch.discrete.Ts!r}: must equal sample_time = {sample_time!r}"
                 )
-        controller = ControllerDesign.from_json(f.table("controller"))
+        controller = ControllerDesign.from_json(f.table("controller"), spec)
         law_g = _law_g(f.table("law_g"), spec.law_g) if "law_g" in f.data else None
         if law_g is not None and law_g.G_bar_from_bounds is not None:
             for ch, g0 in zip(observer, law_g.G_bar_from_bounds, strict=True):

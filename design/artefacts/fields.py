@@ -82,10 +82,13 @@ class Fields:
             raise self.refuse(key, value, "must be a string")
         return value
 
-    def texts(self, key: str, n: int) -> tuple[str, ...]:
-        value = self.raw(key, f"a list of {n} strings")
-        if not isinstance(value, list) or len(value) != n or not all(isinstance(v, str) for v in value):
-            raise self.refuse(key, value, f"must be a list of {n} strings")
+    def texts(self, key: str, n: int | None = None) -> tuple[str, ...]:
+        """A list of strings (``n`` of them if given)."""
+        count = f"{n} " if n is not None else ""
+        value = self.raw(key, f"a list of {count}strings")
+        ok = isinstance(value, list) and (n is None or len(value) == n)
+        if not (ok and all(isinstance(v, str) for v in value)):
+            raise self.refuse(key, value, f"must be a list of {count}strings")
         return tuple(value)
 
     def schema_version(self, expected: int, what: str) -> None:

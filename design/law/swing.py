@@ -47,12 +47,17 @@ with the generated law (:class:`aerobat.codegen.sil.CSwing`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aerobat.design.spec import DesignSpec
 from aerobat.symbolic import coordinates as co
+
+if TYPE_CHECKING:
+    from aerobat.design.law.parameters import OnboardParameters
 
 #: damping ratio of the rate filter's low-pass
 RATE_FILTER_DAMPING = 0.7
@@ -202,13 +207,28 @@ class SwingDamper:
         self.notches = tuple(_Biquad.of(b, a, 1) for b, a in f.notches)
 
     @staticmethod
+    def of(gains: Sequence[float], bandwidth: float, Ts: float, gait_frequency: float) -> SwingDamper | None:
+        """The damper of ``gains`` (roll, pitch, yaw) [1/s], its rate filter's ``bandwidth``
+        [rad/s], the period ``Ts`` [s] and a gait of ``gait_frequency`` [Hz]; None when every
+        gain is 0 (the law without it)."""
+        g = np.array(gains, float)
+        if not np.any(g > 0):
+            return None
+        return SwingDamper(g, float(bandwidth), float(Ts), float(gait_frequency))
+
+    @staticmethod
+    def from_parameters(params: OnboardParameters, gait_frequency: float) -> SwingDamper | None:
+        """The damper of the onboard law's parameters (a design's, :meth:`OnboardParameters.from_design
+        <aerobat.design.law.parameters.OnboardParameters.from_design>`) for a gait of
+        ``gait_frequency`` [Hz], or None when every gain is 0."""
+        return SwingDamper.of(params.swing_gains, params.swing_rate_bandwidth, params.Ts, gait_frequency)
+
+    @staticmethod
     def from_spec(spec: DesignSpec, gait_frequency: float) -> SwingDamper | None:
         """The damper of a design spec for a gait of ``gait_frequency`` [Hz], or None when
         every gain is 0 (the law without it)."""
-        gains = np.array(list(spec_gains(spec).values()))
-        if not np.any(gains > 0):
-            return None
-        return SwingDamper(gains, float(spec.swing_rate_bandwidth), float(spec.sample_time), float(gait_frequency))
+        gains = list(spec_gains(spec).values())
+        return SwingDamper.of(gains, spec.swing_rate_bandwidth, spec.sample_time, gait_frequency)
 
     def rates(self, angles: np.ndarray) -> np.ndarray:
         """One period of the filters: the relative roll, pitch and yaw rates [rad/s] from

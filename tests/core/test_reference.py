@@ -285,9 +285,12 @@ def _error_pattern(path: str) -> str:
 
 
 def _vector(rule_value: Any, tp_name: str) -> Any:
-    """A scalar test value as a value of the field's type: ``[v, 0, 0]`` for "3 floats"."""
+    """A scalar test value as a value of the field's type: ``[v, 0, 0]`` for "3 floats",
+    ``[v]`` for an array of strings."""
     if isinstance(rule_value, list):
         return rule_value
+    if tp_name == "array of strings":
+        return [rule_value]
     m = re.fullmatch(r"(\d+) floats", tp_name)
     return [rule_value] + [0.0] * (int(m[1]) - 1) if m else rule_value
 

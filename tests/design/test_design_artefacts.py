@@ -307,3 +307,33 @@ def test_a_design_from_bounds_without_the_simplified_g_asks_for_new_bounds(tmp_p
     assert main(["design", "--bounds", str(tmp_path / "bounds.json"), "--out", str(out)]) == 1
     err = capsys.readouterr().err
     assert "no g_simplified" in err and "re-run `aerobat bounds`" in err and not out.exists()
+
+
+def test_a_file_without_the_later_spec_fields_reads_them_as_today_s_defaults_and_says_so(paper_design) -> None:
+    """The onboard law's limits joined the spec later: a design.json without them reads
+    them as the defaults (the values its law had), with a warning naming them; the shipped
+    example design has them."""
+    import warnings
+
+    from aerobat.design.artefacts.spec import FilledInWarning
+
+    data = json.loads(json.dumps(paper_design.to_json()))
+    later = ("position_range", "innovation_limit_attitude", "filtered_compensation", "soft_force_weight")
+    for k in later:
+        del data["spec"][k]
+    with pytest.warns(FilledInWarning, match="written before 4 fields of its spec table") as rec:
+        d = Design.from_json(data)
+    assert all(k in str(rec[0].message) for k in later)
+    assert d == paper_design and d.spec == DesignSpec(**{**vars(paper_design.spec)})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FilledInWarning)
+        Design.load(REPO / "aerobat" / "data" / "example_logs" / "hover_design.json")
+
+
+def test_the_controller_s_integral_band_is_the_spec_s(paper_design) -> None:
+    """design.json repeats the integral's band and clamp beside Ki; the spec is their source."""
+    data = json.loads(json.dumps(paper_design.to_json()))
+    assert data["controller"]["integral_band"] == data["spec"]["integral_band"]
+    data["controller"]["integral_band"] = 0.03
+    with pytest.raises(ArtefactError, match=r"controller.integral_band = 0.03: must be the spec's integral_band"):
+        Design.from_json(data)

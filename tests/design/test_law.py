@@ -371,3 +371,43 @@ def test_the_filter_coefficient_series_against_the_quotient() -> None:
         assert np.all(np.abs(a - q) <= 2.0**-24 * q + 1e-300), x_max
     f = ca.Function("a", [x], [filter_coefficient(x, 0.3)])
     assert "/" in str(f.call([x])[0]) or float(f(0.3)) == 0.3 / 1.3
+
+
+def test_every_parameter_of_the_law_comes_from_the_design(paper_design, paper_config) -> None:
+    """OnboardParameters.from_design: the gains from the design's solutions, every other
+    parameter from its spec (design.json's spec table), derived there once; parameters
+    built by hand default to the default spec's."""
+    import dataclasses
+
+    from aerobat.design.law.parameters import OnboardParameters, spec_parameters
+    from aerobat.design.spec import DesignSpec
+
+    spec = dataclasses.replace(
+        paper_design.spec,
+        position_range=4.0,
+        rate_limit_position=5.0,
+        rate_limit_attitude=30.0,
+        innovation_limit_position=0.004,
+        innovation_limit_attitude=0.05,
+        filtered_compensation=("guard_z",),
+        dt_max_factor=5.0,
+        soft_force_weight=0.2,
+        integral_band=0.03,
+        swing_damping_pitch=2.0,
+    )
+    cfg = paper_config
+    lo, hi = np.array([t.f_min for t in cfg.thrusters]), np.array([t.f_max for t in cfg.thrusters])
+    P = OnboardParameters.from_design(
+        dataclasses.replace(paper_design, spec=spec), wrench_matrix(cfg), lo, hi, cfg.guard
+    )
+    assert P.position_range == 4.0 and P.rate_limit == (5.0, 5.0, 5.0, 30.0, 30.0, 30.0)
+    assert P.innovation_limit == (0.004, 0.004, 0.004, 0.05, 0.05, 0.05)
+    assert P.filtered_compensation == (False, False, True, False, False, False)
+    assert P.dt_max == 5.0 * P.Ts and P.soft_force_weight == 0.2 and P.integral_band == 0.03
+    assert P.swing_gains == (15.0, 2.0, 1.0) and P.tilt_limit == spec.tilt
+    assert P.tilt_filter_bandwidth == spec.attitude_bandwidth / 4
+    assert np.array_equal(P.L, paper_design.discrete_gains) and np.array_equal(P.Kp, paper_design.controller.Kp)
+    default = spec_parameters(DesignSpec())
+    hand = OnboardParameters(**{k: getattr(P, k) for k in ("L", "Ts", "Kp", "Kd", "structure", "tilt_limit", "W")},
+                             f_min=lo, f_max=hi, guard_mass=1.0, guard_inertia=np.eye(3))  # fmt: skip
+    assert all(getattr(hand, k) == v for k, v in default.items() if k != "tilt_limit")
