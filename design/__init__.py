@@ -1,6 +1,7 @@
 """aerobat.design: stage 2, Model -> Bounds -> Design.
 
 - :mod:`~aerobat.design.extended_state`: the guard's extended-state model g_1, g_2, g_3 (paper Eq. 16);
+- :mod:`~aerobat.design.body`: Aerobat's dynamics in its bands with the guard's motion given;
 - :mod:`~aerobat.design.trim`, :mod:`~aerobat.design.bounds`: the hover trim, |G| and the g_3 ranges;
 - :mod:`~aerobat.design.linearize`: the linearisation about hover;
 - :mod:`~aerobat.design.observer`, :mod:`~aerobat.design.lmi`, :mod:`~aerobat.design.certificate`:

@@ -27,15 +27,14 @@ from enum import Enum
 import casadi as ca
 import numpy as np
 
+from aerobat.design.body import held_guard_dynamics as held_guard_dynamics
+from aerobat.design.body import held_guard_run
 from aerobat.design.extended_state import ExtendedStateModel
 from aerobat.design.trim import HoverTrim
 from aerobat.errors import AerobatError
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.flapping import held_gait
-from aerobat.symbolic.integrate import rk4_accumulate
-from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.model import Model
-from aerobat.symbolic.plant import full_coordinates
 
 
 @dataclass(frozen=True)
@@ -59,55 +58,6 @@ class G3Range:
     r_max: list[float]
     coupling: list[float]
     method: str
-
-
-def held_guard_dynamics(model: Model, trim: HoverTrim, frequency: float) -> tuple[ca.Function, np.ndarray]:
-    """``(f, s_0)``: the guard held at the trim and Aerobat free in its bands, as
-    f(s, t) -> (s', x_3 without the guard's gravity term) on the body state s = (q_u, dq_u, xi),
-    and the trim's body state s_0 (on the periodic orbit when the trim was refined by
-    :func:`aerobat.design.trim.refine_free_body`)."""
-    gmodel = model.gait.with_frequency(frequency)
-    nu_b, nf = len(co.BODY), len(co.FREE)
-    n_xi = model["aero"].size_in(2)[0]
-    u_rows = [co.FREE.index(i) for i in co.BODY]
-    qu, dqu, xi, t = ca.SX.sym("q_u", nu_b), ca.SX.sym("dq_u", nu_b), ca.SX.sym("xi", n_xi), ca.SX.sym("t")
-    a, da, dda = gmodel.symbolic(t)
-    qf = ca.DM(trim.q_f)
-    x = ca.SX.zeros(2 * nf)
-    for k in range(nf):
-        x[k] = qf[k]
-    for k, r in enumerate(u_rows):
-        x[r], x[nf + r] = qu[k], dqu[k]
-    q, dq = full_coordinates(x, (a, da, dda))
-    D, H = model.mass_matrix(q), model.bias_forces(q, dq)
-    dxi, Q = model["aero"](q, dq, xi)[0:2]
-    Q = Q + model["damping_forces"](q, dq)  # the bands' damping (zero on the guard rows)
-    U, A_ = co.BODY, co.WINGS
-    ddq_u = cholesky_solve(D[U, U], -D[U, A_] @ dda - H[U] + Q[U])
-    ddq = ca.SX.zeros(co.NQ)
-    for k, i in enumerate(U):
-        ddq[i] = ddq_u[k]
-    for k, i in enumerate(A_):
-        ddq[i] = dda[k]
-    x3 = (Q - D @ ddq - H)[co.GUARD]  # + M_G ddq_g + h_G with ddq_g = 0, dq_g = 0:
-    state = ca.vertcat(qu, dqu, xi)
-    rhs = ca.vertcat(dqu, ddq_u, dxi)
-    s0 = np.concatenate([trim.q_f[u_rows], trim.dq_u, trim.xi0])
-    return ca.Function("held_guard", [state, t], [rhs, x3]), s0
-
-
-def held_guard_run(
-    model: Model, trim: HoverTrim, frequency: float, cycles: int = 6, steps_per_cycle: int = 400
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, x_3(t), body states (q_u, dq_u, xi) at t) with the guard held at the trim and
-    Aerobat free in its bands (:func:`held_guard_dynamics`), started from the trim's body state."""
-    f, s0 = held_guard_dynamics(model, trim, frequency)
-    h = 1.0 / (frequency * steps_per_cycle)
-    run = rk4_accumulate(f, h, cycles * steps_per_cycle, "run", "step")  # x_3 at each step's start
-    S, ts, X3 = run(s0, 0.0)
-    tt = np.concatenate([[0.0], np.array(ts).ravel()[:-1]])
-    states = np.hstack([s0[:, None], np.array(S)[:, :-1]]).T  # state at tt
-    return tt, np.array(X3).T + trim.guard_bias, np.vstack([states, np.array(S)[:, -1:].T])
 
 
 def held_guard_disturbance(

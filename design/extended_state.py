@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic import state as st
 from aerobat.symbolic.kinematics import KinematicTree
 from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.model import Model
@@ -95,10 +96,8 @@ def _true_disturbance(
     extra_names = [plant.name_in(k) for k in range(3, plant.n_in())]
     extra = [ca.SX.sym(plant.name_in(k), *plant.size_in(k)) for k in range(3, plant.n_in())]
     dx = plant(x, u, t, *extra)
-    nf = len(co.FREE)
-    g_idx = co.GUARD_IN_FREE
-    xg, dxg = x[[nf + k for k in g_idx]], dx[[nf + k for k in g_idx]]
-    qg = x[g_idx]
+    xg, dxg = x[st.GUARD_DQ], dx[st.GUARD_DQ]
+    qg = x[st.GUARD_Q]
     B = model.thrust_map(full_coordinates(x, model["gait"](t))[0])[co.GUARD, :]
     x3 = guard_mass_matrix(qg) @ dxg + guard_bias(qg, xg) - B @ u
     ins, names = [x, u, t, *extra], ["x", "u", "t", *extra_names]

@@ -1,7 +1,7 @@
 """Is Aerobat's hang in its bands stable? Floquet multipliers of its periodic orbit with the
 guard held at the trim.
 
-With the guard held (:func:`aerobat.design.bounds.held_guard_dynamics`), Aerobat in its
+With the guard held (:func:`aerobat.design.body.held_guard_dynamics`), Aerobat in its
 bands and the wings' lag states form a time-periodic system s' = f(s, t), period T = 1/f_gait.
 Its periodic orbit s*(t) is a fixed point of the one-cycle map P (s(0) -> s(T)); the
 eigenvalues mu of the monodromy matrix dP/ds at s* are its Floquet multipliers (Floquet
@@ -100,7 +100,7 @@ def one_cycle_map(
     model: Model, trim: HoverTrim, frequency: float, steps_per_cycle: int = 400
 ) -> tuple[ca.Function, np.ndarray]:
     """``(P, s_0)``: P(s) -> (s(T), dP/ds) over one gait cycle from phase 0, and the trim's body state."""
-    from aerobat.design.bounds import held_guard_dynamics
+    from aerobat.design.body import held_guard_dynamics
 
     f, s0 = held_guard_dynamics(model, trim, frequency)
     h = 1.0 / (frequency * steps_per_cycle)

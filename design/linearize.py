@@ -19,8 +19,9 @@ import numpy as np
 from aerobat.design.extended_state import ExtendedStateModel
 from aerobat.design.trim import HoverTrim
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic import state as st
 from aerobat.symbolic.model import Model
-from aerobat.symbolic.plant import full_coordinates, plant_state_table
+from aerobat.symbolic.plant import full_coordinates
 
 GUARD_OUTPUTS = [f"y_{co.NAMES[i]}" for i in co.GUARD]
 
@@ -38,25 +39,24 @@ def linearize_plant(model: Model, trim: HoverTrim, n_phases: int = 100) -> contr
     """
     fd = model["free_dynamics_ext"]
     gait = model["gait"]
-    nf, nu = len(co.FREE), model.n_thrusters
+    nf, nu = st.NF, model.n_thrusters
     qf, dqf, u, t = ca.SX.sym("q_f", nf), ca.SX.sym("dq_f", nf), ca.SX.sym("u", nu), ca.SX.sym("t")
     g = gait(t)
-    q, dq = full_coordinates(ca.vertcat(qf, dqf), g)
+    x = st.pack(qf, dqf)  # the plant state without the aerodynamic states
+    q, dq = full_coordinates(x, g)
     ddq = fd(q, dq, u, g[2], ca.SX.zeros(co.NQ))
-    x = ca.vertcat(qf, dqf)
-    f = ca.vertcat(dqf, ddq)
+    f = st.pack(dqf, ddq)
     jac = ca.Function("plant_jacobians", [qf, dqf, u, t], [ca.jacobian(f, x), ca.jacobian(f, u)])
     ts = np.arange(n_phases) / (n_phases * model.gait.frequency)
     A_all, B_all = jac.map(n_phases)(
         np.tile(trim.q_f[:, None], n_phases), np.zeros((nf, n_phases)), np.tile(trim.u[:, None], n_phases), ts[None, :]
     )
-    n = 2 * nf
+    n = st.size(0)
     A = np.array(A_all).reshape(n, n_phases, n).mean(axis=1)
     B = np.array(B_all).reshape(n, n_phases, nu).mean(axis=1)
     C = np.zeros((len(co.GUARD), n))
-    for k, i in enumerate(co.GUARD):
-        C[k, co.FREE.index(i)] = 1.0
-    names = [r["name"] for r in plant_state_table(0)]
+    C[np.arange(len(co.GUARD)), st.GUARD_Q] = 1.0
+    names = [r["name"] for r in st.table(0)]
     return control.ss(
         A,
         B,
@@ -72,8 +72,7 @@ def linearize_plant(model: Model, trim: HoverTrim, n_phases: int = 100) -> contr
 def design_model(es: ExtendedStateModel, trim: HoverTrim, n_thrusters: int) -> control.StateSpace:
     """Eq. 16 linearised at the trim: d[x1;x2;x3] = A [x1;x2;x3] + B u + E G, y = x1."""
     ng = len(co.GUARD)
-    g_rows = [co.FREE.index(i) for i in co.GUARD]
-    x1 = trim.q_f[g_rows]
+    x1 = trim.q_f[st.GUARD_Q]
     X1, X2, X3, U = ca.SX.sym("x1", ng), ca.SX.sym("x2", ng), ca.SX.sym("x3", ng), ca.SX.sym("u", n_thrusters)
     f = es.g1(X1, X2) + es.g2(X1) @ U + es.g3(X1) @ X3
     jac = ca.Function("design_jacobians", [X1, X2, X3, U], [ca.jacobian(f, ca.vertcat(X1, X2, X3)), ca.jacobian(f, U)])

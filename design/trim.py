@@ -22,9 +22,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from aerobat.design.body import held_guard_run
 from aerobat.design.extended_state import ExtendedStateModel
 from aerobat.errors import AerobatError
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic import state as st
 from aerobat.symbolic.aero.flapping import HeldGaitResult, held_gait
 from aerobat.symbolic.model import Model
 from aerobat.symbolic.spatial import rot_zyx_np
@@ -101,7 +103,7 @@ def hover_trim(
         raise ValueError(f"reference = {ref.tolist()}: must be (x, y, z, yaw) [m, m, m, rad]")
     nf = len(co.FREE)
     g_rows = co.GUARD_IN_FREE
-    u_rows = [co.FREE.index(i) for i in co.BODY]
+    u_rows = st.BODY_Q
     t = model.config.thrusters
     lo, hi = np.array([x.f_min for x in t]), np.array([x.f_max for x in t])
     q_f = np.zeros(nf)
@@ -203,13 +205,12 @@ def refine_free_body(
     the mean of x_3 over the last ``mean_cycles``, re-solve the guard's balance
     B_g u = h_G - x_3 (tilting for what no thruster makes), and restart from the state
     reached at a whole number of cycles (phase 0), which is then on the periodic orbit."""
-    from aerobat.design.bounds import held_guard_run
 
     f0 = model.gait.frequency
     t_model = model.config.thrusters
     lo, hi = np.array([x.f_min for x in t_model]), np.array([x.f_max for x in t_model])
     g_rows = co.GUARD_IN_FREE
-    u_rows = [co.FREE.index(i) for i in co.BODY]
+    u_rows = st.BODY_Q
     nb = len(u_rows)
     for _ in range(rounds):
         t, x3, states = held_guard_run(model, trim, f0, cycles=cycles)

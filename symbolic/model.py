@@ -26,6 +26,7 @@ from aerobat.config import Config, config_from_dict
 from aerobat.errors import ArtefactError
 from aerobat.io import atomic_folder, read_json_artefact, write_json
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic import state as plant_state
 from aerobat.symbolic.aero.added_mass import added_mass_bodies
 from aerobat.symbolic.aero.diagnostics import domain_report
 from aerobat.symbolic.aero.strips import strip_layout
@@ -34,7 +35,7 @@ from aerobat.symbolic.gait import Gait, fit_gait
 from aerobat.symbolic.kinematics import KinematicTree, build_tree, forward_kinematics, named_points
 from aerobat.symbolic.lagrange import christoffel_coriolis, kinetic_energy, potential_energy
 from aerobat.symbolic.linalg import cholesky_solve
-from aerobat.symbolic.plant import aero_function, plant_functions, plant_state_table
+from aerobat.symbolic.plant import aero_function, plant_functions
 from aerobat.symbolic.recursive import crba, rnea
 from aerobat.symbolic.spatial import vee
 from aerobat.symbolic.thrusters import Allocation, allocation, thrust_map, wrench_matrix
@@ -268,7 +269,7 @@ def model_json(model: Model) -> dict[str, Any]:
             ],
         },
         "domain": _domain_entry(model),
-        "plant_state": plant_state_table(model.functions["aero"].size_in(2)[0]),
+        "plant_state": plant_state.table(model.functions["aero"].size_in(2)[0]),
         "functions": {
             name: {
                 "file": f"{name}.casadi",

@@ -1,6 +1,6 @@
 """The plant: free dynamics of the 14-DoF model with the aerodynamic states appended.
 
-State x = [q_f; dq_f; xi] (12 + 12 + n_aero, table :func:`plant_state_table`), input u
+State x = [q_f; dq_f; xi] (12 + 12 + n_aero, the table of :mod:`aerobat.symbolic.state`), input u
 (thrusts, N), time t (the gait a(t) is prescribed):
 
     dx/dt = [dq_f; ddq_f; dxi],   D_ff ddq_f = -D_fa dda - H_f + B_f u + Q_damping,f + Q_aero,f
@@ -16,6 +16,7 @@ import casadi as ca
 
 from aerobat.config import Config
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic import state as st
 from aerobat.symbolic.aero.models import StripForceModel
 from aerobat.symbolic.aero.select import make_strip_model
 from aerobat.symbolic.aero.strips import Strip, strip_kinematics, strip_layout
@@ -68,14 +69,14 @@ def plant_functions(
 ) -> dict[str, ca.Function]:
     """``plant(x,u,t)->dx`` and ``aero_forces(x,t)->Q`` (module docstring)."""
     n_aero = aero.size_in(2)[0]
-    nf = len(co.FREE)
-    x = ca.SX.sym("x", 2 * nf + n_aero)
+    x = ca.SX.sym("x", st.size(n_aero))
     u, t = ca.SX.sym("u", n_thrusters), ca.SX.sym("t")
     q, dq = full_coordinates(x, gait(t))
     a_t = gait(t)
-    dxi, Q = aero(q, dq, x[2 * nf :])[0:2]
+    _, dq_f, xi = st.unpack(x)
+    dxi, Q = aero(q, dq, xi)[0:2]
     ddq_f = free_dynamics_ext(q, dq, u, a_t[2], Q)
-    dx = ca.vertcat(x[nf : 2 * nf], ddq_f, dxi)
+    dx = st.pack(dq_f, ddq_f, dxi)
     return {
         "plant": ca.Function("plant", [x, u, t], [ca.cse(dx)], ["x", "u", "t"], ["dx"]),
         "aero_forces": ca.Function("aero_forces", [x, t], [ca.cse(Q)], ["x", "t"], ["Q"]),
@@ -106,8 +107,8 @@ def plant_with_wind(
     ``forcing``, :class:`aerobat.verify.scenario.Forcing`)."""
     aero_w = aero_function(cfg, tree, wind_input=True)[0]
     n_aero = aero_w.size_in(2)[0]
-    nf, nu = len(co.FREE), len(cfg.thrusters)
-    x = ca.SX.sym("x", 2 * nf + n_aero)
+    nu = len(cfg.thrusters)
+    x = ca.SX.sym("x", st.size(n_aero))
     u, t, wind = ca.SX.sym("u", nu), ca.SX.sym("t"), ca.SX.sym("wind", 3)
     n_phys = 0 if free_dynamics_perturbed is None else free_dynamics_perturbed.size_in(5)[0]
     p = ca.SX.sym("p", 2 + nu + n_phys)
@@ -115,7 +116,8 @@ def plant_with_wind(
     a, da, dda = gait(rho * t)
     a_t = (a, rho * da, rho**2 * dda)
     q, dq = full_coordinates(x, a_t)
-    dxi, Q = aero_w(q, dq, x[2 * nf :], wind)[0:2]
+    _, dq_f, xi = st.unpack(x)
+    dxi, Q = aero_w(q, dq, xi, wind)[0:2]
     Q = p[0] * Q
     ins, names = [x, u, t, wind, p], ["x", "u", "t", "wind", "p"]
     if forcing:
@@ -130,41 +132,17 @@ def plant_with_wind(
         ddq_f = free_dynamics_ext(q, dq, p[2 : 2 + nu] * u, a_t[2], Q)
     else:
         ddq_f = free_dynamics_perturbed(q, dq, p[2 : 2 + nu] * u, a_t[2], Q, p[2 + nu :])
-    dx = ca.vertcat(x[nf : 2 * nf], ddq_f, dxi)
+    dx = st.pack(dq_f, ddq_f, dxi)
     return ca.Function("plant_w", ins, [ca.cse(dx)], names, ["dx"])
 
 
 def full_coordinates(x: Any, gait_at_t: Any) -> tuple[Any, Any]:
-    """(q, dq) of the 14 coordinates from the plant state and the gait's (a, da, dda)."""
-    nf = len(co.FREE)
+    """(q, dq) of the 14 coordinates from the plant state (its q_f and dq_f, :mod:`aerobat.symbolic.state`)
+    and the gait's (a, da, dda)."""
     parts_q: list[Any] = [None] * co.NQ
     parts_dq: list[Any] = [None] * co.NQ
-    for k, i in enumerate(co.FREE):
-        parts_q[i], parts_dq[i] = x[k], x[nf + k]
+    for i in co.FREE:
+        parts_q[i], parts_dq[i] = x[st.q_row(i)], x[st.dq_row(i)]
     for k, i in enumerate(co.WINGS):
         parts_q[i], parts_dq[i] = gait_at_t[0][k], gait_at_t[1][k]
     return ca.vertcat(*parts_q), ca.vertcat(*parts_dq)
-
-
-def plant_state_table(n_strips_states: int) -> list[dict[str, Any]]:
-    """Rows (index, name, meaning, unit) of the plant state x."""
-    rows: list[dict[str, Any]] = []
-    for i in co.FREE:
-        c = co.COORDINATES[i]
-        rows.append({"name": c.name, "meaning": c.meaning, "frame": c.frame, "unit": c.unit})
-    for i in co.FREE:
-        c = co.COORDINATES[i]
-        rows.append({"name": f"d_{c.name}", "meaning": f"rate of {c.name}", "frame": c.frame, "unit": f"{c.unit}/s"})
-    for k in range(n_strips_states // 2):
-        for j in (1, 2):
-            rows.append(
-                {
-                    "name": f"z{j}_strip{k}",
-                    "meaning": f"Wagner lag state {j} of strip {k} (filtered normal-wash)",
-                    "frame": "strip",
-                    "unit": "m/s",
-                }
-            )
-    for idx, r in enumerate(rows):
-        r["index"] = idx
-    return rows

@@ -53,6 +53,7 @@ from aerobat.errors import AerobatError
 from aerobat.jit import FastCall, compile_functions
 from aerobat.progress import ProgressBar
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic import state as st
 from aerobat.symbolic.integrate import rk4_accumulate
 from aerobat.symbolic.model import Model
 from aerobat.symbolic.perturbed import free_dynamics_perturbed, nominal_for
@@ -60,7 +61,7 @@ from aerobat.symbolic.plant import plant_with_wind
 from aerobat.verify.scenario import AXES, NO_FORCING, Scenario
 from aerobat.verify.sensors import Sensors
 
-G_IDX = co.GUARD_IN_FREE  # guard pose within the plant state
+G_IDX = st.GUARD_Q  # guard pose within the plant state
 
 
 class SimulationError(AerobatError):
@@ -279,7 +280,7 @@ def reference(scenario: Scenario, trim: HoverTrim, t: np.ndarray) -> np.ndarray:
     return r
 
 
-PITCH_GUARD, PITCH_BODY = co.FREE.index(co.INDEX["guard_pitch"]), co.FREE.index(co.INDEX["body_pitch"])
+PITCH_GUARD, PITCH_BODY = st.q_row(co.INDEX["guard_pitch"]), st.q_row(co.INDEX["body_pitch"])
 PITCH_LIMIT = math.radians(80.0)  # a run stops before the ZYX chart's singularity at 90 deg
 
 
@@ -352,11 +353,10 @@ def run(
     Ts = sim.Ts
     n = round(scenario.duration / Ts)
     cfg = sim.model.config
-    nf = len(co.FREE)
     trim = sim.trim
-    dq0 = np.zeros(nf)
-    dq0[[co.FREE.index(i) for i in co.BODY]] = trim.dq_u
-    x = np.concatenate([trim.q_f, dq0, trim.xi0])  # on the free body's periodic orbit (phase 0)
+    dq0 = np.zeros(st.NF)
+    dq0[st.BODY_Q] = trim.dq_u
+    x = st.pack(trim.q_f, dq0, trim.xi0)  # on the free body's periodic orbit (phase 0)
     x[G_IDX] += np.asarray(scenario.initial_offset)
     tt = np.arange(n) * Ts
     ref = reference(scenario, trim, tt)
@@ -371,7 +371,7 @@ def run(
     R18 = np.hstack([ref, np.zeros((n, 2 * NG))])
     sensors = Sensors(scenario, Ts, n)
     X1, X2 = np.empty((n, NG)), np.empty((n, NG))
-    g2 = np.array([nf + i for i in G_IDX])
+    g2 = np.array(st.GUARD_DQ)
     xhat: np.ndarray | None = None
     timing = {"sensors": 0.0, "controller": 0.0, "plant": 0.0}
     bar = ProgressBar(n, f"simulate {scenario.name}", transient=True) if progress else None
@@ -380,7 +380,7 @@ def run(
     p = (perturbation or Perturbation()).vector(len(cfg.thrusters), len(cfg.bands), sim.physical)
     forcing = np.asarray(scenario.forcing.vector() if scenario.forcing else NO_FORCING, float)
     damper = _damper_of(controller, sim.law.params)  # None: the law without it (every gain 0)
-    swing_cols = [co.FREE.index(co.INDEX[name]) for name in SWING_MEASURED]
+    swing_cols = [st.q_row(co.INDEX[name]) for name in SWING_MEASURED]
     SW = np.zeros((n, len(swing_cols)))  # Aerobat's true relative roll, pitch, yaw (its markers)
     for k in range(n):
         t = k * Ts
@@ -421,7 +421,6 @@ def run(
     wall = time.perf_counter() - t_wall
     x3m = sim.x3_true.map(n)
     x3 = np.array(x3m(X.T, U.T, tt[None, :], WIND.T, np.tile(p[:, None], (1, n)), np.tile(forcing[:, None], (1, n)))).T
-    body_idx = [co.FREE.index(i) for i in co.BODY]
     r_metric = ref.copy()
     return SimResult(
         scenario,
@@ -435,7 +434,7 @@ def run(
         U,
         x3,
         GY,
-        X[:, body_idx],
+        X[:, st.BODY_Q],
         ST,
         wall,
         timing,
