@@ -1,6 +1,7 @@
 """What a closed-loop run reports: metrics, the time-series file and the figures.
 
-Metrics (``metrics.json``), over the settled window t >= ``settle_time``:
+Metrics (:class:`~aerobat.verify.metrics.Metrics`, ``metrics.json``), over the settled
+window t >= ``settle_time``:
 
 - per axis (x, y, z [m], roll, pitch, yaw [rad]): RMS and peak of the tracking error
   x_1 - r (roll and pitch against the trim's tilt: in the cascaded structure the law picks
@@ -28,6 +29,7 @@ from aerobat.design.extended_state import ExtendedStateModel
 from aerobat.design.law.state import NG, OBSERVER_STATE, block
 from aerobat.io import write_json
 from aerobat.symbolic import coordinates as co
+from aerobat.verify.metrics import AxisTracking, ChannelEstimation, Metrics, ThrustUsage
 from aerobat.verify.scenario import AXES
 from aerobat.verify.simulate import SimResult
 from aerobat.verify.target import HOVER_TARGET
@@ -55,21 +57,23 @@ def tracking_error(r: SimResult) -> np.ndarray:
     return e
 
 
-def metrics(r: SimResult, design: Design) -> dict[str, Any]:
-    """The content of ``metrics.json`` for run ``r`` (module docstring); ``design``
-    supplies the certified bounds the estimation errors are compared with."""
+def metrics(r: SimResult, design: Design) -> Metrics:
+    """The metrics of run ``r`` (module docstring; metrics.json is their
+    :meth:`~aerobat.verify.metrics.Metrics.to_json`); ``design`` supplies the certified
+    bounds the estimation errors are compared with."""
     sc = r.scenario
     w = r.t >= sc.settle_time
     e = tracking_error(r)
-    axes = {}
-    for j, a in enumerate(AXES):
-        axes[a] = {
-            "unit": UNITS[j],
-            "rms": float(np.sqrt(np.mean(e[w, j] ** 2))),
-            "peak": float(np.abs(e[w, j]).max()),
-            "mean": float(np.mean(e[w, j])),
-            "settling_time": settling_time(r.t, e[:, j], float(SETTLE_BAND[j])),
-        }
+    axes = {
+        a: AxisTracking(
+            unit=UNITS[j],
+            rms=float(np.sqrt(np.mean(e[w, j] ** 2))),
+            peak=float(np.abs(e[w, j]).max()),
+            mean=float(np.mean(e[w, j])),
+            settling_time=settling_time(r.t, e[:, j], float(SETTLE_BAND[j])),
+        )
+        for j, a in enumerate(AXES)
+    }
     tol = 1e-9
     at_max = r.u >= r.f_max - 1e-6
     lift = np.nonzero(r.f_min == 0)[0][:4]
@@ -78,34 +82,34 @@ def metrics(r: SimResult, design: Design) -> dict[str, Any]:
     after1 = r.t >= min(1.0, sc.settle_time)
     bounds = [float(ch.discrete.certificate.bound_e3) for ch in design.observer]
     est = {
-        a: {
-            "peak_settled": float(e3[w, j].max()),
-            "peak_after_1s": float(e3[after1, j].max()),
-            "certified_bound": bounds[j],
-            "within_bound": bool(e3[w, j].max() <= bounds[j]),
-            "unit": X3_UNITS[j],
-        }
+        a: ChannelEstimation(
+            peak_settled=float(e3[w, j].max()),
+            peak_after_1s=float(e3[after1, j].max()),
+            certified_bound=bounds[j],
+            within_bound=bool(e3[w, j].max() <= bounds[j]),
+            unit=X3_UNITS[j],
+        )
         for j, a in enumerate(AXES)
     }
-    return {
-        "scenario": sc.name,
-        "duration": sc.duration,
-        "settle_time": sc.settle_time,
-        "settling_band": dict(zip(AXES, SETTLE_BAND.tolist(), strict=True)),
-        "tracking": axes,
-        "rms_position_m": float(np.sqrt(np.mean(np.sum(e[w][:, co.GUARD_POSITION] ** 2, axis=1)))),
-        "rms_attitude_rad": float(np.sqrt(np.mean(np.sum(e[w][:, co.GUARD_ATTITUDE] ** 2, axis=1)))),
-        "thrust": {
-            "fraction_any_at_upper_limit": float(np.mean(at_max.any(axis=1))),
-            "fraction_lift_at_zero": float(np.mean((r.u[:, lift] <= r.f_min[lift] + 1e-6).any(axis=1))),
-            "largest_excursion_outside_limits": outside if outside > tol else 0.0,
-        },
-        "estimation": est,
-        "estimation_within_bound": all(v["within_bound"] for v in est.values()),
-        "measurement_rejected_fraction": float(np.mean(r.status & 1 > 0)),
-        "real_time_factor": sc.duration / r.wall_seconds,
-        "timing_seconds": r.timing,
-    }
+    return Metrics(
+        scenario=sc.name,
+        duration=sc.duration,
+        settle_time=sc.settle_time,
+        settling_band=dict(zip(AXES, SETTLE_BAND.tolist(), strict=True)),
+        tracking=axes,
+        rms_position_m=float(np.sqrt(np.mean(np.sum(e[w][:, co.GUARD_POSITION] ** 2, axis=1)))),
+        rms_attitude_rad=float(np.sqrt(np.mean(np.sum(e[w][:, co.GUARD_ATTITUDE] ** 2, axis=1)))),
+        thrust=ThrustUsage(
+            fraction_any_at_upper_limit=float(np.mean(at_max.any(axis=1))),
+            fraction_lift_at_zero=float(np.mean((r.u[:, lift] <= r.f_min[lift] + 1e-6).any(axis=1))),
+            largest_excursion_outside_limits=outside if outside > tol else 0.0,
+        ),
+        estimation=est,
+        estimation_within_bound=all(v.within_bound for v in est.values()),
+        measurement_rejected_fraction=float(np.mean(r.status & 1 > 0)),
+        real_time_factor=sc.duration / r.wall_seconds,
+        timing_seconds=r.timing,
+    )
 
 
 def columns(r: SimResult) -> dict[str, tuple[np.ndarray, str]]:
@@ -163,7 +167,7 @@ def contributions(r: SimResult, es: ExtendedStateModel) -> tuple[np.ndarray, np.
     return inertial, aero
 
 
-def figures(r: SimResult, m: dict[str, Any], es: ExtendedStateModel, folder: Path) -> list[str]:
+def figures(r: SimResult, m: Metrics, es: ExtendedStateModel, folder: Path) -> list[str]:
     """tracking.png, contributions.png, estimation.png; returns the file names."""
     # Figure, not pyplot: no global backend switch (a notebook keeps its inline plots)
     from matplotlib.figure import Figure
@@ -185,8 +189,8 @@ def figures(r: SimResult, m: dict[str, Any], es: ExtendedStateModel, folder: Pat
             a.set_xlabel("t [s]")
     ax.flat[0].legend(loc="best", fontsize=8)
     fig.suptitle(
-        f"{r.scenario.name}: RMS position {m['rms_position_m'] * 1e3:.1f} mm, "
-        f"attitude {np.degrees(m['rms_attitude_rad']):.2f} deg (t >= {r.scenario.settle_time:g} s)"
+        f"{r.scenario.name}: RMS position {m.rms_position_m * 1e3:.1f} mm, "
+        f"attitude {np.degrees(m.rms_attitude_rad):.2f} deg (t >= {r.scenario.settle_time:g} s)"
     )
     fig.tight_layout()
     fig.savefig(folder / "tracking.png", dpi=110)
@@ -215,7 +219,7 @@ def figures(r: SimResult, m: dict[str, Any], es: ExtendedStateModel, folder: Pat
     ax = fig.subplots(2, 3, sharex=True)
     for j in range(NG):
         a = ax.flat[j]
-        b = m["estimation"][AXES[j]]["certified_bound"]
+        b = m.estimation[AXES[j]].certified_bound
         a.plot(t, r.x3[:, j], lw=0.7, label="true x3")
         a.plot(t, r.xhat[:, block("x3")][:, j], lw=0.7, label="estimate")
         a.fill_between(t, r.x3[:, j] - b, r.x3[:, j] + b, color="grey", alpha=0.2, label="certified bound")
@@ -228,10 +232,11 @@ def figures(r: SimResult, m: dict[str, Any], es: ExtendedStateModel, folder: Pat
     return names
 
 
-def write_results(r: SimResult, design: Design, es: ExtendedStateModel, folder: Path) -> dict[str, Any]:
-    """Everything into ``folder`` (the caller makes it atomic); returns the metrics."""
+def write_results(r: SimResult, design: Design, es: ExtendedStateModel, folder: Path) -> Metrics:
+    """Everything into ``folder`` (the caller makes it atomic); returns the metrics, with
+    the figures written."""
     m = metrics(r, design)
     write_timeseries(r, folder)
-    m["figures"] = figures(r, m, es, folder)
-    write_json(folder / "metrics.json", m)
+    m = m.with_figures(figures(r, m, es, folder))
+    write_json(folder / "metrics.json", m.to_json())
     return m

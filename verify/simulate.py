@@ -248,9 +248,11 @@ class Simulator:
         return run(self, scenario, controller or self.python_controller(), progress, perturbation)
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class SimResult:
-    """Time series at the control instants t_k (N rows). Units: SI, angles in rad."""
+    """Time series at the control instants t_k (N rows), built by keyword. Units: SI,
+    angles in rad; the thrusts' limits f_min, f_max [N]; the run's wall time [s], per part
+    of the loop in ``timing`` [s]. Its metrics: :func:`aerobat.verify.results.metrics`."""
 
     scenario: Scenario
     t: np.ndarray  # (N,)
@@ -421,26 +423,25 @@ def run(
     wall = time.perf_counter() - t_wall
     x3m = sim.x3_true.map(n)
     x3 = np.array(x3m(X.T, U.T, tt[None, :], WIND.T, np.tile(p[:, None], (1, n)), np.tile(forcing[:, None], (1, n)))).T
-    r_metric = ref.copy()
     return SimResult(
-        scenario,
-        tt,
-        X1,
-        X2,
-        r_metric,
-        Y,
-        V,
-        XH,
-        U,
-        x3,
-        GY,
-        X[:, st.BODY_Q],
-        ST,
-        wall,
-        timing,
-        np.array([t.f_min for t in cfg.thrusters]),
-        np.array([t.f_max for t in cfg.thrusters]),
-        R18,
+        scenario=scenario,
+        t=tt,
+        x1=X1,
+        x2=X2,
+        ref=ref.copy(),
+        y=Y,
+        valid=V,
+        xhat=XH,
+        u=U,
+        x3=x3,
+        gyro=GY,
+        body=X[:, st.BODY_Q],
+        status=ST,
+        wall_seconds=wall,
+        timing=timing,
+        f_min=np.array([t.f_min for t in cfg.thrusters]),
+        f_max=np.array([t.f_max for t in cfg.thrusters]),
+        ref_law=R18,
     )
 
 

@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from aerobat.design.law import OnboardLaw
     from aerobat.design.spec import DesignSpec
     from aerobat.symbolic.model import Model
+    from aerobat.verify.metrics import Metrics
     from aerobat.verify.scenario import Scenario
     from aerobat.verify.simulate import Simulator
     from aerobat.verify.sweep import SweepSpec
@@ -185,7 +186,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _simulate(
     model: Model, design: Design, sc: Scenario, controller: str, out: Path, sim: Simulator | None = None
-) -> dict:
+) -> Metrics:
     """One scenario into ``out``; ``sim``: a Simulator already built for model and design
     (the demo runs several scenarios on one)."""
     import numpy as np
@@ -203,26 +204,25 @@ def _simulate(
     r = sim.run(sc, ctrl, progress=sys.stderr.isatty())
     with atomic_folder(out) as tmp:
         m = write_results(r, design, sim.es, tmp)
-    tr = m["tracking"]
     print(
-        f"{sc.name}: {sc.duration:g} s in {r.wall_seconds:.1f} s ({m['real_time_factor']:.1f}x real time); "
-        f"RMS position {m['rms_position_m'] * 1e3:.2f} mm, attitude {np.degrees(m['rms_attitude_rad']):.2f} deg "
+        f"{sc.name}: {sc.duration:g} s in {r.wall_seconds:.1f} s ({m.real_time_factor:.1f}x real time); "
+        f"RMS position {m.rms_position_m * 1e3:.2f} mm, attitude {np.degrees(m.rms_attitude_rad):.2f} deg "
         f"(t >= {sc.settle_time:g} s)"
     )
     print(
         "  RMS per axis: "
         + ", ".join(
-            f"{a} {v['rms'] * (1e3 if v['unit'] == 'm' else np.degrees(1)):.2f} {'mm' if v['unit'] == 'm' else 'deg'}"
-            for a, v in tr.items()
+            f"{a} {v.rms * (1e3 if v.unit == 'm' else np.degrees(1)):.2f} {'mm' if v.unit == 'm' else 'deg'}"
+            for a, v in m.tracking.items()
         )
     )
-    th = m["thrust"]
+    th = m.thrust
     print(
-        f"  thrust: a thruster at its upper limit {th['fraction_any_at_upper_limit']:.0%} of the time, outside the "
-        f"limits by at most {th['largest_excursion_outside_limits']:.2g} N; x3 estimate within the certified bound: "
-        f"{m['estimation_within_bound']}"
+        f"  thrust: a thruster at its upper limit {th.fraction_any_at_upper_limit:.0%} of the time, outside the "
+        f"limits by at most {th.largest_excursion_outside_limits:.2g} N; x3 estimate within the certified bound: "
+        f"{m.estimation_within_bound}"
     )
-    print(f"wrote {out}/ (timeseries.npz, timeseries.csv, metrics.json, {', '.join(m['figures'])})")
+    print(f"wrote {out}/ (timeseries.npz, timeseries.csv, metrics.json, {', '.join(m.figures)})")
     return m
 
 

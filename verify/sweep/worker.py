@@ -96,12 +96,12 @@ def run_draw(b: dict[str, Any], spec: SweepSpec, index: int) -> dict[str, Any]:
         row.update(
             status="ok",
             error="",
-            rms_position_m=m["rms_position_m"],
-            rms_attitude_rad=m["rms_attitude_rad"],
+            rms_position_m=m.rms_position_m,
+            rms_attitude_rad=m.rms_attitude_rad,
             peak_position_m=float(np.linalg.norm(err[:, co.GUARD_POSITION], axis=1).max()),
             peak_attitude_rad=float(np.linalg.norm(err[:, co.GUARD_ATTITUDE], axis=1).max()),
-            fraction_at_upper_limit=m["thrust"]["fraction_any_at_upper_limit"],
-            real_time_factor=m["real_time_factor"],
+            fraction_at_upper_limit=m.thrust.fraction_any_at_upper_limit,
+            real_time_factor=m.real_time_factor,
         )
     except SimulationError as ex:
         row.update(status="lost", error=str(ex))
