@@ -45,7 +45,7 @@ import numpy as np
 
 from aerobat.design.artefacts import Design
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model, true_disturbance_along
-from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
+from aerobat.design.law import NG, NX, OnboardLaw, OnboardParameters, onboard_law
 from aerobat.design.law.swing import MEASURED as SWING_MEASURED
 from aerobat.design.law.swing import SwingDamper
 from aerobat.design.trim import HoverTrim
@@ -53,6 +53,7 @@ from aerobat.errors import AerobatError
 from aerobat.jit import FastCall, compile_functions
 from aerobat.progress import ProgressBar
 from aerobat.symbolic import coordinates as co
+from aerobat.symbolic import state as st
 from aerobat.symbolic.integrate import rk4_accumulate
 from aerobat.symbolic.model import Model
 from aerobat.symbolic.perturbed import free_dynamics_perturbed, nominal_for
@@ -60,7 +61,7 @@ from aerobat.symbolic.plant import plant_with_wind
 from aerobat.verify.scenario import AXES, NO_FORCING, Scenario
 from aerobat.verify.sensors import Sensors
 
-G_IDX = co.GUARD_IN_FREE  # guard pose within the plant state
+G_IDX = st.GUARD_Q  # guard pose within the plant state
 
 
 class SimulationError(AerobatError):
@@ -205,7 +206,7 @@ class Simulator:
     def python_controller(self) -> PythonController:
         """The onboard law through CasADi, with the compiled ``tick`` of :meth:`build` and
         the design's swing damper in Python, in double (None when its gains are 0)."""
-        damper = SwingDamper.from_spec(self.design.spec, self.model.config.gait.frequency)
+        damper = SwingDamper.from_parameters(self.law.params, self.model.config.gait.frequency)
         return PythonController(self.law, self.compiled, damper)
 
     def run(
@@ -247,9 +248,11 @@ class Simulator:
         return run(self, scenario, controller or self.python_controller(), progress, perturbation)
 
 
-@dataclass
+@dataclass(frozen=True, kw_only=True)
 class SimResult:
-    """Time series at the control instants t_k (N rows). Units: SI, angles in rad."""
+    """Time series at the control instants t_k (N rows), built by keyword. Units: SI,
+    angles in rad; the thrusts' limits f_min, f_max [N]; the run's wall time [s], per part
+    of the loop in ``timing`` [s]. Its metrics: :func:`aerobat.verify.results.metrics`."""
 
     scenario: Scenario
     t: np.ndarray  # (N,)
@@ -279,7 +282,7 @@ def reference(scenario: Scenario, trim: HoverTrim, t: np.ndarray) -> np.ndarray:
     return r
 
 
-PITCH_GUARD, PITCH_BODY = co.FREE.index(co.INDEX["guard_pitch"]), co.FREE.index(co.INDEX["body_pitch"])
+PITCH_GUARD, PITCH_BODY = st.q_row(co.INDEX["guard_pitch"]), st.q_row(co.INDEX["body_pitch"])
 PITCH_LIMIT = math.radians(80.0)  # a run stops before the ZYX chart's singularity at 90 deg
 
 
@@ -352,11 +355,10 @@ def run(
     Ts = sim.Ts
     n = round(scenario.duration / Ts)
     cfg = sim.model.config
-    nf = len(co.FREE)
     trim = sim.trim
-    dq0 = np.zeros(nf)
-    dq0[[co.FREE.index(i) for i in co.BODY]] = trim.dq_u
-    x = np.concatenate([trim.q_f, dq0, trim.xi0])  # on the free body's periodic orbit (phase 0)
+    dq0 = np.zeros(st.NF)
+    dq0[st.BODY_Q] = trim.dq_u
+    x = st.pack(trim.q_f, dq0, trim.xi0)  # on the free body's periodic orbit (phase 0)
     x[G_IDX] += np.asarray(scenario.initial_offset)
     tt = np.arange(n) * Ts
     ref = reference(scenario, trim, tt)
@@ -371,7 +373,7 @@ def run(
     R18 = np.hstack([ref, np.zeros((n, 2 * NG))])
     sensors = Sensors(scenario, Ts, n)
     X1, X2 = np.empty((n, NG)), np.empty((n, NG))
-    g2 = np.array([nf + i for i in G_IDX])
+    g2 = np.array(st.GUARD_DQ)
     xhat: np.ndarray | None = None
     timing = {"sensors": 0.0, "controller": 0.0, "plant": 0.0}
     bar = ProgressBar(n, f"simulate {scenario.name}", transient=True) if progress else None
@@ -379,8 +381,8 @@ def run(
     step = FastCall(sim.step)
     p = (perturbation or Perturbation()).vector(len(cfg.thrusters), len(cfg.bands), sim.physical)
     forcing = np.asarray(scenario.forcing.vector() if scenario.forcing else NO_FORCING, float)
-    damper = _damper_of(controller, sim.design)  # None: the law without it (every gain 0)
-    swing_cols = [co.FREE.index(co.INDEX[name]) for name in SWING_MEASURED]
+    damper = _damper_of(controller, sim.law.params)  # None: the law without it (every gain 0)
+    swing_cols = [st.q_row(co.INDEX[name]) for name in SWING_MEASURED]
     SW = np.zeros((n, len(swing_cols)))  # Aerobat's true relative roll, pitch, yaw (its markers)
     for k in range(n):
         t = k * Ts
@@ -421,38 +423,35 @@ def run(
     wall = time.perf_counter() - t_wall
     x3m = sim.x3_true.map(n)
     x3 = np.array(x3m(X.T, U.T, tt[None, :], WIND.T, np.tile(p[:, None], (1, n)), np.tile(forcing[:, None], (1, n)))).T
-    body_idx = [co.FREE.index(i) for i in co.BODY]
-    r_metric = ref.copy()
     return SimResult(
-        scenario,
-        tt,
-        X1,
-        X2,
-        r_metric,
-        Y,
-        V,
-        XH,
-        U,
-        x3,
-        GY,
-        X[:, body_idx],
-        ST,
-        wall,
-        timing,
-        np.array([t.f_min for t in cfg.thrusters]),
-        np.array([t.f_max for t in cfg.thrusters]),
-        R18,
+        scenario=scenario,
+        t=tt,
+        x1=X1,
+        x2=X2,
+        ref=ref.copy(),
+        y=Y,
+        valid=V,
+        xhat=XH,
+        u=U,
+        x3=x3,
+        gyro=GY,
+        body=X[:, st.BODY_Q],
+        status=ST,
+        wall_seconds=wall,
+        timing=timing,
+        f_min=np.array([t.f_min for t in cfg.thrusters]),
+        f_max=np.array([t.f_max for t in cfg.thrusters]),
+        ref_law=R18,
     )
 
 
-def _damper_of(controller: Controller, design: Design) -> Damper | None:
-    """The controller's swing damper, at rest, checked against the design's gains: a
-    controller without one flies a design with the damper on only if it says so
+def _damper_of(controller: Controller, params: OnboardParameters) -> Damper | None:
+    """The controller's swing damper, at rest, checked against the design's gains (the
+    law's ``params``, :meth:`~aerobat.design.law.parameters.OnboardParameters.from_design`):
+    a controller without one flies a design with the damper on only if it says so
     (``damper`` None) and its gains are 0."""
-    from aerobat.design.law.swing import spec_gains
-
     damper: Damper | None = getattr(controller, "damper", None)
-    want = np.array(list(spec_gains(design.spec).values()))
+    want = np.array(params.swing_gains, float)
     have = np.zeros(3) if damper is None else np.asarray(damper.gains, float)
     if not np.allclose(have, want, rtol=1e-6, atol=0.0):
         raise SimulationError(
