@@ -178,7 +178,7 @@ def _body_trim(
         if K is None:
             h = 1e-6  # finite-difference Jacobian of the true residual
             K = np.column_stack([(mean_hold(q_f + h * np.eye(nf)[k]).mean_hold[u_rows] - res) / h for k in u_rows])
-        step = -np.linalg.solve(K, res)
+        step = -_newton_step(K, res)
         lam = 1.0
         while True:  # backtracking on the residual norm
             trial = q_f.copy()
@@ -192,6 +192,22 @@ def _body_trim(
         K = K + np.outer(new_res - res - K @ dx, dx) / float(dx @ dx)  # Broyden's update
         q_f, r, res = trial, r_trial, new_res
     return q_f, r, it, K
+
+
+#: a direction of Aerobat's pose whose stiffness is below this fraction of the largest is
+#: neutral (no restoring force or moment): the Newton step leaves it where it is
+NEUTRAL = 1e-10
+
+
+def _newton_step(K: np.ndarray, res: np.ndarray) -> np.ndarray:
+    """K^-1 res; where K is singular (a neutral direction of Aerobat's pose: the paper's Eq. 7
+    lumped bands give no rotational stiffness, so with a symmetric gait the body's yaw has no
+    restoring moment), the least-norm step, which leaves the neutral directions at the mount's
+    pose instead of drifting along them."""
+    sv = np.linalg.svd(K, compute_uv=False)
+    if sv[-1] > NEUTRAL * sv[0]:
+        return np.asarray(np.linalg.solve(K, res))
+    return np.asarray(np.linalg.lstsq(K, res, rcond=NEUTRAL)[0])
 
 
 def refine_free_body(

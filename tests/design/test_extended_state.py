@@ -96,11 +96,14 @@ def test_trim_fails_clearly_without_rotational_stiffness(lumped_model) -> None:
     """The paper's Eq. 7 bands have no rotational stiffness: with the attached-flow lifting
     line the gait's mean pitching moment (-0.014 N m) cannot be balanced, and the trim says
     so instead of returning nonsense. (The separated-flow model's symmetric gait has almost
-    none, and paper-lumped trims.)"""
+    none, and paper-lumped trims: its body pitches until the gait's mean moment vanishes,
+    and its yaw, which nothing restores, stays at the mount's, the Newton step's least-norm
+    solution in that neutral direction.)"""
     m = derive(lumped_model.config.with_aero(model="unsteady", added_mass=False))
     with pytest.raises(TrimError, match=r"rotational stiffness|cannot hold"):
         hover_trim(m, extended_state_model(m), max_iter=6)
-    hover_trim(lumped_model, extended_state_model(lumped_model))
+    trim = hover_trim(lumped_model, extended_state_model(lumped_model))
+    assert trim.q_f[co.FREE.index(co.INDEX["body_yaw"])] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_linearisations_and_structure(paper_model, es, trim) -> None:
