@@ -404,7 +404,7 @@ def test_every_parameter_of_the_law_comes_from_the_design(paper_design, paper_co
     assert P.innovation_limit == (0.004, 0.004, 0.004, 0.05, 0.05, 0.05)
     assert P.filtered_compensation == (False, False, True, False, False, False)
     assert P.dt_max == 5.0 * P.Ts and P.soft_force_weight == 0.2 and P.integral_band == 0.03
-    assert P.swing_gains == (15.0, 2.0, 1.0) and P.tilt_limit == spec.tilt
+    assert P.swing_gains == (spec.swing_damping_roll, 2.0, spec.swing_damping_yaw) and P.tilt_limit == spec.tilt
     assert P.tilt_filter_bandwidth == spec.attitude_bandwidth / 4
     assert np.array_equal(P.L, paper_design.discrete_gains) and np.array_equal(P.Kp, paper_design.controller.Kp)
     default = spec_parameters(DesignSpec())
