@@ -42,8 +42,8 @@ from _common import model_and_design
 
 from aerobat.codegen import report
 from aerobat.codegen import targets as T
+from aerobat.codegen.abi import SOURCES, STRICT
 from aerobat.codegen.esp_idf import build_component, write_component
-from aerobat.codegen.sil import SOURCES, STRICT
 
 
 def main() -> None:

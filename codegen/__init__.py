@@ -2,6 +2,7 @@
 
 - :mod:`~aerobat.codegen.casadi_c`: CasADi's C generator in single precision;
 - :mod:`~aerobat.codegen.esp_idf`: the ESP-IDF component (templates in ``templates/``);
+- :mod:`~aerobat.codegen.abi`: the component's interface: compile flags, host build, ctypes structs;
 - :mod:`~aerobat.codegen.sil`: the component compiled for the host and called through ctypes;
 - :mod:`~aerobat.codegen.targets`: cross-compilation for Cortex-M4F and Xtensa, the emulated MCU;
 - :mod:`~aerobat.codegen.pipeline`: the stage, ``aerobat codegen`` as a function;
@@ -14,9 +15,9 @@ in a folder, compiled and with its resource report:
 :func:`~aerobat.codegen.esp_idf.build_component` (in memory,
 :class:`~aerobat.codegen.esp_idf.Component`) and
 :func:`~aerobat.codegen.esp_idf.write_component`,
-:func:`~aerobat.codegen.sil.compile_host` and
+:func:`~aerobat.codegen.abi.compile_host` and
 :class:`~aerobat.codegen.sil.CController` (the component in the loop through ctypes),
-:class:`~aerobat.codegen.sil.FirmwareBuildError`.
+:class:`~aerobat.codegen.abi.FirmwareBuildError`.
 """
 
 from __future__ import annotations
@@ -26,9 +27,10 @@ from typing import TYPE_CHECKING
 from aerobat.lazy import lazy_exports
 
 if TYPE_CHECKING:
+    from aerobat.codegen.abi import FirmwareBuildError, compile_host
     from aerobat.codegen.esp_idf import Component, build_component, write_component
     from aerobat.codegen.pipeline import CodegenResult, run_codegen
-    from aerobat.codegen.sil import CController, FirmwareBuildError, compile_host
+    from aerobat.codegen.sil import CController
 
 #: exported name -> the module that defines it (imported on first use, :mod:`aerobat.lazy`)
 _EXPORTS = {
@@ -38,8 +40,8 @@ _EXPORTS = {
     "build_component": "aerobat.codegen.esp_idf",
     "write_component": "aerobat.codegen.esp_idf",
     "CController": "aerobat.codegen.sil",
-    "FirmwareBuildError": "aerobat.codegen.sil",
-    "compile_host": "aerobat.codegen.sil",
+    "FirmwareBuildError": "aerobat.codegen.abi",
+    "compile_host": "aerobat.codegen.abi",
 }
 
 __all__ = [

@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from aerobat.codegen import report
+from aerobat.codegen.abi import compile_host
 from aerobat.codegen.esp_idf import Component, build_component, write_component
-from aerobat.codegen.sil import compile_host
 from aerobat.io import atomic_folder
 
 if TYPE_CHECKING:

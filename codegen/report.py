@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from aerobat.codegen import targets as T
-from aerobat.codegen.sil import c_state, c_swing_state
+from aerobat.codegen.abi import c_state, c_swing_state
 
 #: cycles of one float division on the ESP32's LX6 (software; one instruction counted on the M4)
 DIV_CYCLES = 169

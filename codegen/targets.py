@@ -21,7 +21,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from aerobat.codegen.sil import SOURCES, STRICT, FirmwareBuildError
+from aerobat.codegen.abi import SOURCES, STRICT, FirmwareBuildError
 
 ARM_CC = "arm-none-eabi-gcc"
 XTENSA_CC = "xtensa-lx106-elf-gcc"

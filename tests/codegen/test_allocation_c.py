@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from aerobat.codegen import allocation_c
+from aerobat.codegen.abi import STRICT
 from aerobat.codegen.casadi_c import float_literal
-from aerobat.codegen.sil import STRICT
 from aerobat.design.law import BoundedAllocation, allocate_bounded
 from aerobat.design.law.allocation import flat
 from aerobat.symbolic.thrusters import wrench_matrix

@@ -16,6 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tests_helpers import double_symbols
 
+from aerobat.codegen.abi import SOURCES, STRICT
 from aerobat.codegen.casadi_c import (
     constant_divisors,
     count_divisions,
@@ -25,7 +26,7 @@ from aerobat.codegen.casadi_c import (
     in_place_safe,
 )
 from aerobat.codegen.esp_idf import onboard_law
-from aerobat.codegen.sil import SOURCES, STRICT, CController
+from aerobat.codegen.sil import CController
 from aerobat.design.law import NX, STATUS_THRUST_FALLBACK
 from aerobat.symbolic import coordinates as co
 

@@ -17,7 +17,7 @@ from test_firmware_targets import require
 
 from aerobat.codegen import report
 from aerobat.codegen import targets as T
-from aerobat.codegen.sil import STRICT
+from aerobat.codegen.abi import STRICT
 
 KEYS = [
     *(f"instructions.{e}.{k}" for e in ("swing", "thrust", "step", "period") for k in ("typical", "worst")),

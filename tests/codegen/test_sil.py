@@ -1,4 +1,4 @@
-"""The ctypes mirror of the component's state (codegen/sil.py), sized from its manifest."""
+"""The ctypes mirror of the component's state (codegen/abi.py), sized from its manifest."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from aerobat.codegen.sil import c_state, component_sizes
+from aerobat.codegen.abi import c_state, component_sizes
 from aerobat.errors import ArtefactError
 
 

@@ -16,8 +16,9 @@ from test_firmware_targets import require
 from tests_helpers import with_swing_damper
 
 from aerobat.codegen import targets as T
+from aerobat.codegen.abi import STRICT
 from aerobat.codegen.esp_idf import build_component, json_floats, write_component
-from aerobat.codegen.sil import STRICT, CController
+from aerobat.codegen.sil import CController
 from aerobat.design.law import swing as sw
 
 #: the gains of tests/verify/test_swing.py's 60 s hover (roll, pitch, yaw) [1/s]
