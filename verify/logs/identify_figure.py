@@ -3,21 +3,47 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
+from aerobat.design.artefacts import Bounds
 from aerobat.symbolic import coordinates as co
 from aerobat.verify.scenario import AXES
-
-if TYPE_CHECKING:
-    from aerobat.verify.logs.identify import Identification
 
 #: units of x_3 and G per channel
 X3_UNITS = tuple("N" if co.guard_is_position(j) else "N m" for j in range(co.NG))
 
 
-def identify_figure(ident: Identification, path: Path) -> Path:
+class Identified(Protocol):
+    """What the figure draws of an :class:`aerobat.verify.logs.identify.Identification`
+    (its fields of the same names)."""
+
+    @property
+    def t(self) -> np.ndarray: ...
+    @property
+    def window(self) -> np.ndarray: ...
+    @property
+    def x3(self) -> np.ndarray: ...
+    @property
+    def x3_sigma(self) -> np.ndarray: ...
+    @property
+    def observer_x3(self) -> np.ndarray | None: ...
+    @property
+    def model_x3(self) -> np.ndarray: ...
+    @property
+    def G(self) -> np.ndarray: ...
+    @property
+    def model_G(self) -> np.ndarray: ...
+    @property
+    def bounds(self) -> Bounds: ...
+    @property
+    def model_G_bar(self) -> np.ndarray: ...
+    @property
+    def gait_frequency(self) -> float: ...
+
+
+def identify_figure(ident: Identified, path: Path) -> Path:
     """identify.png: per channel x_3 (smoothed with its band, the observer's, the model's
     mean), |G| against the model's and the measured G_bar, and the spectrum of G with the
     wingbeat harmonics."""
