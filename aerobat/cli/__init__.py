@@ -17,6 +17,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from aerobat.cli.exits import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 from aerobat.cli.parser import build_parser
 from aerobat.config import load_config, preset_names, preset_text
 from aerobat.errors import AerobatError, ArtefactError, ConfigError
@@ -30,8 +31,6 @@ if TYPE_CHECKING:
     from aerobat.verify.scenario import Scenario
     from aerobat.verify.simulate import Simulator
     from aerobat.verify.sweep import SweepSpec
-
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _cmd_presets(args: argparse.Namespace) -> int:

@@ -1,6 +1,6 @@
 """``aerobat identify`` and ``aerobat replay``: the lab's flight logs read onto one
 timeline, identified (bounds.json marked measured) or replayed through the onboard law
-(docs/flight_logs.md). Exit codes as :mod:`aerobat.cli`'s."""
+(docs/flight_logs.md). Exit codes: :mod:`aerobat.cli.exits`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from aerobat.cli import EXIT_FAILED, EXIT_OK, _load_design
+from aerobat.cli.exits import EXIT_FAILED, EXIT_OK
+from aerobat.design.artefacts import Design
 from aerobat.errors import ArtefactError, ConfigError
 from aerobat.io import write_into, write_json
 from aerobat.verify.logs import FlightLog
@@ -49,7 +50,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from aerobat.symbolic.model import load_model
 
     log = read_logs(args)  # bad input is reported before the model is loaded
-    design = _load_design(args.design) if args.design else None
+    design = Design.load(args.design) if args.design else None
     from aerobat.verify.logs.identify import identify
 
     result = identify(log, load_model(args.model), design=design, progress=sys.stderr.isatty())
@@ -71,7 +72,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if args.model is None and args.firmware is None:
         raise ConfigError(["replay: give --model DIR (the onboard law in Python) or --firmware DIR (the generated C)"])
     log = read_logs(args)
-    design = _load_design(args.design)
+    design = Design.load(args.design)
     law: Replayer
     if args.firmware is not None:
         law = CReplay(args.firmware)
