@@ -5,11 +5,15 @@ codegen, verify, and the command line (``aerobat/cli/``, ``aerobat/__main__.py``
 top. A module imports only from its own layer and those below it; no installed module
 imports ``tools`` or ``tests`` (they are not installed). Every import counts: at module
 level, inside functions and inside ``if TYPE_CHECKING:`` blocks.
+
+No two modules import each other, directly or around a loop: the graph of the imports
+between the package's modules has no cycle (but those of :data:`KNOWN_CYCLES`).
 """
 
 from __future__ import annotations
 
 import ast
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +32,16 @@ FOLDERS = {
 LAYERS = ("core", "symbolic", "design", "codegen", "verify", "cli")
 #: top-level names that are in the source tree but not in the installed package
 NOT_INSTALLED = ("tools", "tests", "conftest", "tests_helpers", "benchmarks", "setup")
+#: import cycles that are known and not broken yet, each the set of its modules: whoever
+#: breaks one removes its entry (the cycle test fails on an entry that is no longer a cycle)
+KNOWN_CYCLES = (
+    # Aerobat's body dynamics take the hover trim's type, the trim runs the body dynamics
+    # (design/body.py imports HoverTrim under TYPE_CHECKING)
+    frozenset({"aerobat.design.body", "aerobat.design.trim"}),
+    # the onboard law's parameters take the swing damper's gains, the damper's gains are
+    # read from the parameters (design/law/swing.py imports OnboardParameters under TYPE_CHECKING)
+    frozenset({"aerobat.design.law.parameters", "aerobat.design.law.swing"}),
+)
 
 
 @dataclass(frozen=True)
@@ -90,6 +104,70 @@ def all_imports() -> list[Import]:
     for path in installed_sources():
         found += imports_of(path.read_text(), module_name(path), path.name == "__init__.py")
     return found
+
+
+def import_graph(imports: Iterable[Import], modules: set[str]) -> dict[str, set[str]]:
+    """Module -> the modules it imports, each import resolved to the longest module name
+    it starts with (``from aerobat.design.law import onboard_law``: ``aerobat.design.law``);
+    imports of modules outside ``modules`` and of itself are left out."""
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    for imp in imports:
+        target = imp.imported
+        while target and target not in modules:
+            target = target.rpartition(".")[0]
+        if target and target != imp.importer:
+            graph[imp.importer].add(target)
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The import cycles of ``graph``: per strongly connected component of more than one
+    module, one loop through it, as ``[a, b, ..., a]`` (Tarjan's algorithm, then a
+    breadth-first search from the component's first module back to itself)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    components: list[set[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = set()
+            while (w := stack.pop()) != v:
+                component.add(w)
+            components.append(component | {v})
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    loops = []
+    for component in components:
+        if len(component) < 2:
+            continue
+        start = min(component)
+        came_from: dict[str, str] = {}
+        frontier = [start]
+        while start not in came_from:
+            reached = []
+            for v in frontier:
+                for w in sorted(graph[v] & component):
+                    if w not in came_from:
+                        came_from[w] = v
+                        reached.append(w)
+            frontier = reached
+        back, v = [], came_from[start]
+        while v != start:
+            back.append(v)
+            v = came_from[v]
+        loops.append([start, *reversed(back), start])
+    return sorted(loops)
 
 
 def upward(imports: list[Import]) -> list[str]:
@@ -156,3 +234,32 @@ def test_no_installed_module_imports_what_is_not_installed() -> None:
         if imp.imported.split(".")[0] in NOT_INSTALLED
     ]
     assert not bad, "imports of modules outside the package:\n" + "\n".join(bad)
+
+
+def test_the_cycle_finder_names_one_loop_per_cycle() -> None:
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a", "d"}, "d": set(), "e": {"f"}, "f": {"e"}, "g": {"a"}}
+    assert cycles(graph) == [["a", "b", "c", "a"], ["e", "f", "e"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_the_import_graph_resolves_names_to_modules() -> None:
+    imports = [
+        Import("aerobat.x", "aerobat.design.law.onboard_law", 1),
+        Import("aerobat.x", "aerobat.design.law.state.block", 2),
+        Import("aerobat.x", "numpy.linalg", 3),
+        Import("aerobat.x", "aerobat.x.y", 4),
+    ]
+    modules = {"aerobat.x", "aerobat.design.law", "aerobat.design.law.state"}
+    assert import_graph(imports, modules)["aerobat.x"] == {"aerobat.design.law", "aerobat.design.law.state"}
+
+
+def test_no_import_cycles_between_modules() -> None:
+    """No module imports one that imports it back, directly or through others (imports
+    in functions and TYPE_CHECKING blocks count): but the cycles of KNOWN_CYCLES, each of
+    which must still be one."""
+    modules = {module_name(p) for p in installed_sources()}
+    found = cycles(import_graph(all_imports(), modules))
+    new = [" -> ".join(c) for c in found if frozenset(c) not in KNOWN_CYCLES]
+    assert not new, "import cycles:\n" + "\n".join(new)
+    gone = [sorted(k) for k in KNOWN_CYCLES if k not in {frozenset(c) for c in found}]
+    assert not gone, f"no longer cycles, remove them from KNOWN_CYCLES: {gone}"
