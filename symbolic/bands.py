@@ -43,11 +43,6 @@ def band_vectors(cfg: Config, tree: KinematicTree, q: Any, body_anchor_offsets: 
     return out
 
 
-def band_lengths(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
-    """|d_j| (regularised). [m]"""
-    return [_length(d) for d in band_vectors(cfg, tree, q)]
-
-
 def _length(d: Any) -> Any:
     return ca.sqrt(ca.dot(d, d) + EPS_LENGTH**2)
 
@@ -78,11 +73,6 @@ def band_rayleigh(cfg: Config, tree: KinematicTree, q: Any, dq: Any, body_anchor
             # the part of dd across the band: |dd|^2 - Ldot^2 (exact for |d| >> EPS_LENGTH)
             Rf = Rf + 0.5 * band.lateral_damping * (ca.dot(dd, dd) - Ldot**2)
     return Rf
-
-
-def band_tensions(cfg: Config, tree: KinematicTree, q: Any) -> list[ca.SX]:
-    """Axial tension k (|d| - l0) of each band (negative = pushing). [N]"""
-    return [b.stiffness * (L - b.rest_length) for b, L in zip(cfg.bands, band_lengths(cfg, tree, q), strict=True)]
 
 
 def equivalent_damping(stiffness: float, loss_factor: float, frequency: float) -> float:

@@ -103,9 +103,6 @@ class KinematicTree:
             S[i, j.coordinate] = j.sign
         return S
 
-    def children(self, i: int) -> list[int]:
-        return [k for k, j in enumerate(self.joints) if j.parent == i]
-
 
 def _snap(R: np.ndarray, tol: float = 1e-12) -> np.ndarray:
     """Round entries within ``tol`` of -1, 0 or 1 (e.g. cos(pi/2) = 6e-17), so that the
@@ -187,14 +184,9 @@ def forward_kinematics(tree: KinematicTree, q: Any, root: int = -1) -> list[Pose
     return poses
 
 
-def body_pose(tree: KinematicTree, q: Any, body: str) -> Pose:
-    """World pose of the frame of rigid body ``body``."""
-    return forward_kinematics(tree, q)[tree.link_of(body)]
-
-
-def point_world(tree: KinematicTree, q: Any, body: str, r_body: Any) -> Any:
-    """World position of a point fixed in ``body``, given in that body's frame."""
-    pose = body_pose(tree, q, body)
+def point_world(pose: Pose, r_body: Any) -> Any:
+    """World position of a point fixed in a body of world pose ``pose``, given in that
+    body's frame."""
     return pose.p + pose.R @ ca.DM(np.asarray(r_body, dtype=float))
 
 

@@ -32,7 +32,7 @@ from aerobat.symbolic.aero.diagnostics import domain_report
 from aerobat.symbolic.aero.strips import strip_layout
 from aerobat.symbolic.bands import band_potential, band_rayleigh
 from aerobat.symbolic.gait import Gait, fit_gait
-from aerobat.symbolic.kinematics import KinematicTree, build_tree, forward_kinematics, named_points
+from aerobat.symbolic.kinematics import KinematicTree, build_tree, forward_kinematics, named_points, point_world
 from aerobat.symbolic.lagrange import christoffel_coriolis, kinetic_energy, potential_energy
 from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.plant import aero_function, plant_functions
@@ -200,8 +200,7 @@ def derive(cfg: Config) -> Model:
         ]
     point_out = []
     for pname, (body, r) in named_points(cfg).items():
-        pose = poses[tree.link_of(body)]
-        point_out.append((f"p_world_{pname}", pose.p + pose.R @ ca.DM(r)))
+        point_out.append((f"p_world_{pname}", point_world(poses[tree.link_of(body)], r)))
 
     f = {
         "mass_matrix": _fn("mass_matrix", [("q", q)], [("D", D)]),
