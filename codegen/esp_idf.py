@@ -61,6 +61,10 @@ def banner(model: Model, design: Design) -> str:
     )
 
 
+#: a placeholder of the templates, ``@NAME@`` (capitals, digits and underscores: ``@X3@``)
+PLACEHOLDER = re.compile(r"@[A-Z_][A-Z0-9_]*@")
+
+
 def _template(name: str) -> str:
     return resources.files("aerobat.codegen").joinpath("templates", name).read_text()
 
@@ -68,7 +72,7 @@ def _template(name: str) -> str:
 def _fill(text: str, values: dict[str, str]) -> str:
     for k, v in values.items():
         text = text.replace(f"@{k}@", v)
-    left = re.findall(r"@[A-Z_]+@", text)
+    left = PLACEHOLDER.findall(text)
     if left:
         raise ValueError(f"template placeholders left unfilled: {sorted(set(left))}")
     return text
