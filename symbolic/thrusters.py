@@ -33,6 +33,12 @@ def wrench_matrix(cfg: Config) -> np.ndarray:
     return np.array(cols).T
 
 
+def lift_thrusters(cfg: Config) -> np.ndarray:
+    """The indices of the lift thrusters: those whose thrust pushes along the guard's +z
+    (a positive z force in :func:`wrench_matrix`)."""
+    return np.flatnonzero(wrench_matrix(cfg)[2] > 0)
+
+
 @dataclass(frozen=True)
 class Allocation:
     """What the thrusters can do: rank of W and the wrench directions they cannot reach.

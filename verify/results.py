@@ -8,7 +8,8 @@ window t >= ``settle_time``:
   the tilt itself, the lab sees "level" as the trim), and the settling time: the first
   time after which |error| stays within ``band`` (5 mm, 1 deg) until the end;
 - thrust: the fraction of control periods with a thruster at its upper limit, and with a
-  lift thruster at 0; the largest excursion outside [f_min, f_max] (must be 0);
+  lift thruster (:func:`aerobat.symbolic.thrusters.lift_thrusters`) at its lower limit;
+  the largest excursion outside [f_min, f_max] (must be 0);
 - estimation: per channel the peak |xhat_3 - x_3| over the settled window (and over
   the whole run after the first second), against the discrete certificate's bound.
 
@@ -26,6 +27,7 @@ import numpy as np
 
 from aerobat.design.artefacts import Design
 from aerobat.design.extended_state import ExtendedStateModel
+from aerobat.design.law import STATUS_MEASUREMENT_REJECTED
 from aerobat.design.law.state import NG, OBSERVER_STATE, block
 from aerobat.io import write_json
 from aerobat.symbolic import coordinates as co
@@ -76,7 +78,7 @@ def metrics(r: SimResult, design: Design) -> Metrics:
     }
     tol = 1e-9
     at_max = r.u >= r.f_max - 1e-6
-    lift = np.nonzero(r.f_min == 0)[0][:4]
+    lift = r.lift
     outside = float(max(0.0, (r.u - r.f_max).max(), (r.f_min - r.u).max()))
     e3 = np.abs(r.xhat[:, block("x3")] - r.x3)
     after1 = r.t >= min(1.0, sc.settle_time)
@@ -106,7 +108,7 @@ def metrics(r: SimResult, design: Design) -> Metrics:
         ),
         estimation=est,
         estimation_within_bound=all(v.within_bound for v in est.values()),
-        measurement_rejected_fraction=float(np.mean(r.status & 1 > 0)),
+        measurement_rejected_fraction=float(np.mean(r.status & STATUS_MEASUREMENT_REJECTED > 0)),
         real_time_factor=sc.duration / r.wall_seconds,
         timing_seconds=r.timing,
     )

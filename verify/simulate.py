@@ -44,6 +44,7 @@ import casadi as ca
 import numpy as np
 
 from aerobat.design.artefacts import Design
+from aerobat.design.controller import Structure
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model, true_disturbance_along
 from aerobat.design.law import NG, NX, OnboardLaw, OnboardParameters, onboard_law
 from aerobat.design.law.swing import MEASURED as SWING_MEASURED
@@ -58,6 +59,7 @@ from aerobat.symbolic.integrate import rk4_accumulate
 from aerobat.symbolic.model import Model
 from aerobat.symbolic.perturbed import free_dynamics_perturbed, nominal_for
 from aerobat.symbolic.plant import plant_with_wind
+from aerobat.symbolic.thrusters import lift_thrusters
 from aerobat.verify.scenario import AXES, NO_FORCING, Scenario
 from aerobat.verify.sensors import Sensors
 
@@ -272,6 +274,7 @@ class SimResult:
     f_min: np.ndarray
     f_max: np.ndarray
     ref_law: np.ndarray  # (N, 18) r, r', r'' as given to the law's thrust (after the swing damper)
+    lift: np.ndarray  # indices of the lift thrusters (aerobat.symbolic.thrusters.lift_thrusters)
 
 
 def reference(scenario: Scenario, trim: HoverTrim, t: np.ndarray) -> np.ndarray:
@@ -347,7 +350,7 @@ def run(
 ) -> SimResult:
     """One closed-loop run (module docstring)."""
     tilted = [st.axis for st in scenario.reference_steps if st.axis in ("roll", "pitch")]
-    if tilted and sim.law.params.structure.value == "cascaded":
+    if tilted and sim.law.params.structure is Structure.CASCADED:
         raise SimulationError(
             f"scenario {scenario.name!r}: reference steps in {', '.join(sorted(set(tilted)))}: the cascaded law "
             "(rank-5 thruster layout) chooses roll and pitch itself to make the horizontal force; step x, y, z or yaw"
@@ -442,6 +445,7 @@ def run(
         f_min=np.array([t.f_min for t in cfg.thrusters]),
         f_max=np.array([t.f_max for t in cfg.thrusters]),
         ref_law=R18,
+        lift=lift_thrusters(cfg),
     )
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.spatial import rot_zyx_np
-from aerobat.symbolic.thrusters import allocation, wrench_matrix
+from aerobat.symbolic.thrusters import allocation, lift_thrusters, wrench_matrix
 
 # Hand-computed from the preset geometry (aerobat/presets/paper.toml): w = [d; r x d + kappa d]
 # columns f1..f6; rows Fx Fy Fz Mx My Mz (guard frame). Eq. 1: m_x = 0.236 (f4 - f2),
@@ -25,6 +25,11 @@ W_HAND = np.array([
 
 def test_wrench_matrix_matches_hand_computation(paper_config) -> None:
     assert np.allclose(wrench_matrix(paper_config), W_HAND, atol=1e-15)
+
+
+def test_the_lift_thrusters_are_those_pushing_up(paper_config) -> None:
+    """f1..f4 push along the guard's z, f5 and f6 along its x (Eq. 1)."""
+    np.testing.assert_array_equal(lift_thrusters(paper_config), [0, 1, 2, 3])
 
 
 def test_thrust_map_at_hover_is_the_wrench(paper_model) -> None:

@@ -56,6 +56,7 @@ def _run() -> SimResult:
         f_min=np.zeros(nu),
         f_max=np.ones(nu),
         ref_law=np.zeros((n, 18)),
+        lift=np.arange(4),  # the paper's layout: f1..f4 lift
     )
 
 
