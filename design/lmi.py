@@ -27,6 +27,7 @@ from aerobat.design.observer import (
     discretize,
     gao_noise_gains,
 )
+from aerobat.design.spec import DesignSpec
 
 
 def _solve(prob: cp.Problem, solver: Solver) -> str:
@@ -280,7 +281,7 @@ def disturbance_box(spec: ChannelSpec, Ts: float) -> np.ndarray:
 def synthesize_discrete(
     spec: ChannelSpec,
     Ts: float,
-    disk_radius: float = 0.95,
+    disk_radius: float = DesignSpec.disk_radius,
     solver: Solver = Solver.CLARABEL,
     lambdas: np.ndarray | None = None,
 ) -> tuple[ObserverGains, Certificate]:
@@ -291,7 +292,7 @@ def synthesize_discrete(
 def discrete_candidates(
     spec: ChannelSpec,
     Ts: float,
-    disk_radius: float = 0.95,
+    disk_radius: float = DesignSpec.disk_radius,
     solver: Solver = Solver.CLARABEL,
     lambdas: np.ndarray | None = None,
 ) -> list[tuple[ObserverGains, Certificate]]:
