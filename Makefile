@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.aerobat-installed
 
-.PHONY: demo test lint docs bench clean
+.PHONY: demo test test-fast lint docs bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +18,12 @@ demo: $(STAMP)
 # pytest exits 5 when it collects no test: that is a failure here too
 test: $(STAMP)
 	$(PY) -m pytest; rc=$$?; if [ $$rc -eq 5 ]; then echo "make test: no tests collected" >&2; exit 1; fi; exit $$rc
+
+# while editing a module: what needs no closed loop, SDP solver, cross-compiler or Dask
+# (the marks are in pyproject.toml; under 2 minutes on two cores)
+FAST := not (slow or closed_loop or solver or cross_compiler or dask)
+test-fast: $(STAMP)
+	$(PY) -m pytest -m "$(FAST)"; rc=$$?; if [ $$rc -eq 5 ]; then echo "make test-fast: no tests collected" >&2; exit 1; fi; exit $$rc
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -14,6 +14,26 @@ from aerobat.symbolic.model import Model, derive
 
 #: the repository root (the tests read its docs/ and notebooks/)
 REPO = Path(__file__).resolve().parents[1]
+#: session fixtures that make a test heavy -> the marks, one of which such a test carries
+#: (asking for the fixture directly or through another): ``make test-fast`` leaves it out
+HEAVY_FIXTURES = {
+    "paper_design": ("solver",),  # the observer's SDPs
+    "paper_component": ("solver",),  # generated from paper_design
+    "paper_bounds": ("slow", "solver"),  # the bounds stage with the hang's Floquet analysis
+}
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Refuse a test that asks for a heavy fixture without one of its marks: the quick
+    lane would run it unawares."""
+    unmarked = [
+        f"{item.nodeid} ({fixture}: mark it {' or '.join(marks)})"
+        for item in items
+        for fixture, marks in HEAVY_FIXTURES.items()
+        if fixture in getattr(item, "fixturenames", ()) and not any(item.get_closest_marker(m) for m in marks)
+    ]
+    if unmarked:
+        raise pytest.UsageError("tests that ask for a heavy fixture without its mark:\n" + "\n".join(unmarked))
 
 
 @pytest.fixture(scope="session")

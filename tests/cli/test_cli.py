@@ -49,6 +49,8 @@ def demo_build(tmp_path_factory) -> tuple[Path, str]:
     return out, buf.getvalue()
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_demo_runs_the_pipeline(demo_build) -> None:
     build, out = demo_build
     assert "hover: weight 1.086 N" in out
@@ -60,6 +62,8 @@ def test_demo_runs_the_pipeline(demo_build) -> None:
     assert "== simulate hover" in out and "== simulate recover" in out
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_simulate_and_codegen_from_files_and_bad_input(demo_build, tmp_path: Path, capsys) -> None:
     build, _ = demo_build
     sc = tmp_path / "short.toml"
@@ -89,6 +93,8 @@ def test_simulate_and_codegen_from_files_and_bad_input(demo_build, tmp_path: Pat
     assert "#define AEROBAT_SWING_ON 1 " in header and "#define AEROBAT_SWING_GAIN_ROLL 15.0F " in header
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_design_json_carries_rechecked_certificates(demo_build) -> None:
     from aerobat.design.artefacts import Bounds, Design
 
@@ -114,6 +120,8 @@ def test_design_json_carries_rechecked_certificates(demo_build) -> None:
     assert max(c.closed_loop_max_real_eig) < 0 and list(c.thrust_vertices) == [0.7, 1.0, 1.3]
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_bounds_and_design_from_files(demo_build, tmp_path: Path, capsys) -> None:
     build, _ = demo_build
     assert main(["design", "--bounds", str(build / "bounds.json"), "--out", str(tmp_path)]) == 0

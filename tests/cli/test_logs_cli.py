@@ -17,6 +17,8 @@ from aerobat.verify.logs.writer import write_session
 from aerobat.verify.scenario import load_scenario
 from aerobat.verify.simulate import Simulator
 
+pytestmark = [pytest.mark.solver, pytest.mark.closed_loop]
+
 
 @pytest.fixture(scope="module")
 def session(paper_model, paper_design, tmp_path_factory):

@@ -107,6 +107,9 @@ def _images(nb: nbformat.NotebookNode) -> int:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", RUN)
+@pytest.mark.solver
+@pytest.mark.closed_loop
+@pytest.mark.dask
 def test_notebook_runs_and_draws(name: str, kernel_dir: Path, tmp_path: Path) -> None:
     src = tmp_path / name
     shutil.copy(NOTEBOOKS / name, src)

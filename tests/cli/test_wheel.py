@@ -24,7 +24,7 @@ import pytest
 from conftest import REPO
 from tools.golden import GOLDEN_DIR, GOLDEN_FILES, mask
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.solver, pytest.mark.closed_loop]
 
 #: source folder -> its place in the wheel (setup.py's STAGES)
 STAGE_FOLDERS = {

@@ -30,6 +30,8 @@ from aerobat.codegen.sil import CController
 from aerobat.design.law import NX, STATUS_THRUST_FALLBACK
 from aerobat.symbolic import coordinates as co
 
+pytestmark = pytest.mark.solver
+
 
 def test_float_pass_maps_math_literals_and_constant_divisions() -> None:
     src = "a=sin(b)/2.0000000000000000e+00; c=fmax(a,1.); d=casadi_sq(x)/e; f=atan2(a, 3.4999999999999998e-01);"
@@ -210,6 +212,7 @@ def test_software_in_the_loop_matches_the_reference_on_the_vectors(
     assert max(dx) <= 1e-4, max(dx)
 
 
+@pytest.mark.closed_loop
 def test_the_c_controller_in_the_closed_loop_gives_the_same_hover(c_controller, paper_model, paper_design) -> None:
     """Hover, 6 s: the C controller instead of the Python one changes each axis' RMS error
     by less than 15 % (or 0.5 mm / 0.05 deg): the loop amplifies float rounding through

@@ -17,6 +17,8 @@ from aerobat.codegen import targets as T
 from aerobat.codegen.esp_idf import onboard_law
 from tools.golden import GOLDEN_DIR, GOLDEN_FILES, mask
 
+pytestmark = [pytest.mark.solver, pytest.mark.cross_compiler]
+
 
 def require(*tools: str) -> None:
     """Skip (or, with AEROBAT_REQUIRE_TARGETS set, fail) naming each missing tool and its package;

@@ -19,6 +19,8 @@ from aerobat.codegen import report
 from aerobat.codegen import targets as T
 from aerobat.codegen.abi import STRICT
 
+pytestmark = [pytest.mark.solver, pytest.mark.cross_compiler]
+
 KEYS = [
     *(f"instructions.{e}.{k}" for e in ("swing", "thrust", "step", "period") for k in ("typical", "worst")),
     "divisions",

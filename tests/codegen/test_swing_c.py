@@ -21,6 +21,8 @@ from aerobat.codegen.esp_idf import build_component, json_floats, write_componen
 from aerobat.codegen.sil import CController
 from aerobat.design.law import swing as sw
 
+pytestmark = [pytest.mark.solver, pytest.mark.cross_compiler]
+
 #: the gains of tests/verify/test_swing.py's 60 s hover (roll, pitch, yaw) [1/s]
 GAINS = (15.0, 1.0, 1.0)
 #: the C against the NumPy damper (double), relative to each channel's peak. The float
@@ -195,6 +197,7 @@ def test_the_sanitized_fuzz_feeds_the_damper_bad_angles(damped, tmp_path) -> Non
 
 
 @pytest.mark.slow
+@pytest.mark.closed_loop
 def test_the_c_flies_the_default_preset_with_the_damper_as_the_python_law(paper_model, paper_design) -> None:
     """hover, 3 s, default preset, K = 15, 1, 1: the generated C (law and aerobat_swing)
     against the Python law with the NumPy damper. The thrusts within the SIL limit of the

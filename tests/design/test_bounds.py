@@ -55,6 +55,7 @@ def test_held_body_disturbance_is_periodic_and_matches_the_trim(paper_model, set
     assert data["G"]["design_G_bar"][0] == pytest.approx(1.2 * G.peak[0])
 
 
+@pytest.mark.slow
 def test_free_body_divergence_is_reported_not_returned(paper_config, setup) -> None:
     """Undamped bands (the paper's Eq. 7) with the attached-flow lifting line: Aerobat's free
     motion in its bands is unstable (docs/model.md, "Band damping"); the identification

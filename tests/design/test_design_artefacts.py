@@ -44,6 +44,7 @@ def _layout(x: Any) -> Any:
     return type(x).__name__
 
 
+@pytest.mark.solver
 def test_a_saved_design_and_bounds_load_back_equal(paper_bounds, paper_design, tmp_path: Path) -> None:
     """save, then load: the same JSON, the same hash, the same typed values."""
     for art, cls, name in ((paper_bounds, Bounds, "bounds.json"), (paper_design, Design, "design.json")):
@@ -95,6 +96,7 @@ def test_the_files_of_the_untyped_toolbox_read_back_unchanged(tmp_path: Path) ->
     assert Bounds.from_json(_reference("paper_bounds.json")).g_errors is None
 
 
+@pytest.mark.solver
 def test_the_default_design_writes_the_layout_of_schema_version_1(paper_bounds, paper_design) -> None:
     """The JSON of today's default design has the reference's keys (in order), list
     lengths and value types, and the keys added since at the end; the numbers that follow
@@ -287,6 +289,7 @@ def test_load_refuses_a_wrong_schema_version_and_bad_bounds(tmp_path: Path, caps
     ],
     ids=["rate-past-its-margin", "uses", "law", "narrowed-G"],
 )
+@pytest.mark.solver
 def test_a_tampered_g_check_is_refused(paper_design, key: str, change: Any, message: str) -> None:
     """design.json's law_g is re-computed on load: a verdict that does not follow from the
     numbers (a measured rate made larger than the margin) or a choice of g that does not
@@ -309,6 +312,7 @@ def test_a_design_from_bounds_without_the_simplified_g_asks_for_new_bounds(tmp_p
     assert "no g_simplified" in err and "re-run `aerobat bounds`" in err and not out.exists()
 
 
+@pytest.mark.solver
 def test_a_file_without_the_later_spec_fields_reads_them_as_today_s_defaults_and_says_so(paper_design) -> None:
     """The onboard law's limits joined the spec later: a design.json without them reads
     them as the defaults (the values its law had), with a warning naming them; the shipped
@@ -330,6 +334,7 @@ def test_a_file_without_the_later_spec_fields_reads_them_as_today_s_defaults_and
         Design.load(REPO / "aerobat" / "data" / "example_logs" / "hover_design.json")
 
 
+@pytest.mark.solver
 def test_the_controller_s_integral_band_is_the_spec_s(paper_design) -> None:
     """design.json repeats the integral's band and clamp beside Ki; the spec is their source."""
     data = json.loads(json.dumps(paper_design.to_json()))

@@ -92,6 +92,7 @@ def test_hover_trim_balances_within_limits(paper_model, trim) -> None:
     assert trim.u[:4].sum() * np.cos(trim.q_f[4]) + aero_lift == pytest.approx(weight, rel=0.02)
 
 
+@pytest.mark.slow
 def test_trim_fails_clearly_without_rotational_stiffness(lumped_model) -> None:
     """The paper's Eq. 7 bands have no rotational stiffness: with the attached-flow lifting
     line the gait's mean pitching moment (-0.014 N m) cannot be balanced, and the trim says

@@ -21,6 +21,8 @@ from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.integrate import rk4_accumulate
 from aerobat.symbolic.model import Model, derive
 
+pytestmark = pytest.mark.slow
+
 
 def free_body_trim(model: Model):
     es = extended_state_model(model)

@@ -126,6 +126,7 @@ def law(paper_model, paper_design):
     ), paper_design
 
 
+@pytest.mark.solver
 def test_bad_measurements_are_rejected_and_the_estimate_coasts(law) -> None:
     law, design = law
     x3 = design.trim.x3
@@ -148,6 +149,7 @@ def test_bad_measurements_are_rejected_and_the_estimate_coasts(law) -> None:
 
 
 @pytest.mark.parametrize("dt", [0.0, -1.0, np.nan, 10.0])
+@pytest.mark.solver
 def test_bad_dt_is_flagged_and_bounded(law, dt: float) -> None:
     law, design = law
     xh = law.initial_estimate(np.zeros(6), np.zeros(6))
@@ -157,6 +159,7 @@ def test_bad_dt_is_flagged_and_bounded(law, dt: float) -> None:
 
 
 @pytest.mark.parametrize("entry", [0, 4, 7, 14, 20])
+@pytest.mark.solver
 def test_an_estimate_out_of_limits_is_clamped_and_a_non_finite_one_restarts(law, entry: int) -> None:
     """Status bit 4 both ways. A finite entry beyond its limit (rate 1e3 on entry 7) is
     clamped to the limit and the rest is the estimate's usual update; a NaN or infinite
@@ -183,6 +186,7 @@ def test_an_estimate_out_of_limits_is_clamped_and_a_non_finite_one_restarts(law,
         np.testing.assert_array_equal(np.array(xn).ravel()[24:], xh[24:])  # z: integrate's, passed through
 
 
+@pytest.mark.solver
 def test_the_unclamped_low_passed_disturbance_stays_within_its_limits(law) -> None:
     """observe clamps x_1, x_2 and x_3 but not xbar_3 (observe.FILTER_BOUND): its update
     xbar + a (x_3 - xbar), a = dt w_f / (1 + dt w_f) (its series, observe.filter_coefficient:
@@ -239,6 +243,7 @@ def test_the_unclamped_low_passed_disturbance_stays_within_its_limits(law) -> No
         assert not int(st) & STATUS_ESTIMATE_CLAMPED  # no innovation: x_3 stays at its limits, not beyond
 
 
+@pytest.mark.solver
 def test_thrusts_always_finite_and_within_limits(law, paper_config) -> None:
     law, _ = law
     lo, hi = _limits(paper_config)
@@ -252,6 +257,7 @@ def test_thrusts_always_finite_and_within_limits(law, paper_config) -> None:
         assert np.all(np.isfinite(u)) and np.all(u >= lo) and np.all(u <= hi)
 
 
+@pytest.mark.solver
 def test_hover_thrust_at_the_trim_matches_the_trim_allocation(law) -> None:
     """At the trim (estimate = truth, x3 = x3*) the law asks for the trim's lift: the sum of
     the lift thrusts equals the trim's (hover_trim solves the same balance by BVLS)."""
@@ -263,6 +269,7 @@ def test_hover_thrust_at_the_trim_matches_the_trim_allocation(law) -> None:
     assert u[:4].sum() == pytest.approx(sum(t.u[:4]), rel=2e-3)
 
 
+@pytest.mark.solver
 def test_yaw_reference_is_wrapped_and_bounded(law) -> None:
     """A yaw reference and the same plus whole turns give the same thrusts (wrapped before
     the trigonometry); beyond +-YAW_REFERENCE_RANGE or not finite: the fallback (all at
@@ -298,6 +305,7 @@ def test_wrap_matches_atan2() -> None:
 
 
 @pytest.mark.parametrize("entry", [0, 2, 5, 8, 14])
+@pytest.mark.solver
 def test_a_non_finite_wrench_falls_back_to_the_lower_limits(law, entry: int) -> None:
     """A NaN in an estimate entry that reaches the wrench (position, yaw, a rate, a
     disturbance): all thrusters at f_min and status bit 8 (package docstring)."""
@@ -373,6 +381,7 @@ def test_the_filter_coefficient_series_against_the_quotient() -> None:
     assert "/" in str(f.call([x])[0]) or float(f(0.3)) == 0.3 / 1.3
 
 
+@pytest.mark.solver
 def test_every_parameter_of_the_law_comes_from_the_design(paper_design, paper_config) -> None:
     """OnboardParameters.from_design: the gains from the design's solutions, every other
     parameter from its spec (design.json's spec table), derived there once; parameters

@@ -39,6 +39,8 @@ from aerobat.design.observer import (
     worst_case_peak,
 )
 
+pytestmark = pytest.mark.solver
+
 G3 = 1 / 0.070  # the guard's 1/m_G, paper preset [1/kg]
 G_BAR = 2.0  # N/s
 

@@ -32,6 +32,8 @@ from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.spatial import euler_rate_to_body_omega
 from aerobat.symbolic.thrusters import wrench_matrix
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def es(paper_model):
@@ -143,6 +145,7 @@ def _check_with(paper_bounds, errors, **spec):
     return g_check(dataclasses.replace(paper_bounds, g_errors=errors), DesignSpec(**spec))
 
 
+@pytest.mark.solver
 def test_the_default_design_widens_the_thin_G_bounds_of_roll_and_yaw(paper_bounds, paper_design, es) -> None:
     """At the bounds' G, x, y, z and pitch pass and roll and yaw fail by their extra rate
     alone: the symmetric gait gives them no disturbance (|G| ~ 1e-13), so their G bound is
@@ -291,6 +294,7 @@ def test_euler_rates_invert_the_euler_rate_map() -> None:
         np.testing.assert_allclose(np.array(f(e, om)).ravel(), om, rtol=0, atol=1e-12)
 
 
+@pytest.mark.solver
 def test_pruning_drops_only_what_single_precision_cannot_see(paper_model, paper_design, es, x1_trim) -> None:
     """prune() drops an entry at most 2^-24 of its column's largest within its block, and
     nothing else; on the preset the dropped coefficients of g_1 and C (g_2 = T(eta) C)

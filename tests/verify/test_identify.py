@@ -20,6 +20,8 @@ from aerobat.verify.logs.smoother import Chain, smooth_channels
 from aerobat.verify.scenario import Dropout, Forcing, load_scenario
 from aerobat.verify.simulate import Perturbation, Simulator
 
+pytestmark = [pytest.mark.solver, pytest.mark.closed_loop]
+
 DURATION = 4.0  # s: 22 gait cycles, enough for the smoother's likelihood and the fit
 
 

@@ -18,6 +18,8 @@ from aerobat.verify.logs.writer import simulate_session, write_session
 from aerobat.verify.scenario import Dropout, load_scenario
 from aerobat.verify.simulate import Perturbation, Simulator
 
+pytestmark = [pytest.mark.solver, pytest.mark.closed_loop]
+
 F32 = 2.0**-24 + 5e-9  # float32 rounding, then the 9 significant digits it is written with
 TOL = 1e-4  # N, replay's default tolerance
 

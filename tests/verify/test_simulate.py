@@ -18,6 +18,8 @@ from aerobat.verify.scenario import ReferenceStep, load_scenario, shipped_scenar
 from aerobat.verify.simulate import SimulationError, Simulator
 from aerobat.verify.target import HOVER_TARGET
 
+pytestmark = [pytest.mark.solver, pytest.mark.closed_loop]
+
 
 @pytest.fixture(scope="module")
 def hover_run(paper_model, paper_design):

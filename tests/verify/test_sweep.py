@@ -75,6 +75,9 @@ def test_wilson_interval_matches_the_closed_form() -> None:
     assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
+@pytest.mark.dask
 def test_local_cluster_sweep_resumes_and_is_reproducible(saved, tmp_path) -> None:
     """A real LocalCluster (2 workers). Interrupted after 2 of 3 draws, the sweep resumes
     and runs only the third; the rows equal a fresh 1-worker run of the same spec (the
@@ -101,6 +104,9 @@ def test_local_cluster_sweep_resumes_and_is_reproducible(saved, tmp_path) -> Non
         run_sweep(d, design, dataclasses.replace(spec, seed=8), out, workers=1, progress=False)
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
+@pytest.mark.dask
 def test_a_lost_draw_is_recorded_with_its_parameters_and_the_cli_runs(saved, tmp_path, capsys) -> None:
     """Initial attitude offsets of 83 deg: every draw leaves the model's chart at once; each is
     a row with status 'lost', its parameters and the error, counted in the summary. The spec
@@ -141,6 +147,9 @@ def test_every_spec_key_is_in_the_configuration_reference() -> None:
         assert f"`parameters.{k}`" in text, k
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
+@pytest.mark.dask
 def test_an_existing_cluster_by_its_address_and_an_unreachable_one_writes_nothing(saved, tmp_path) -> None:
     """--scheduler: the same sweep on a cluster started elsewhere (here a LocalCluster started
     by the test, reached only through its tcp:// address); an address nobody listens on is a
@@ -157,6 +166,9 @@ def test_an_existing_cluster_by_its_address_and_an_unreachable_one_writes_nothin
     assert not (tmp_path / "nowhere").exists()
 
 
+@pytest.mark.solver
+@pytest.mark.closed_loop
+@pytest.mark.dask
 def test_the_generated_c_flies_the_draws(saved, tmp_path) -> None:
     """controller = "c": each worker generates and compiles the C component of the law once
     and flies every draw with it through ctypes (reset between draws). The same draws

@@ -102,6 +102,8 @@ def swing_peaks(r, axis: int = 3, window: float = 1.0) -> np.ndarray:
 
 
 @pytest.mark.slow
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_the_default_hang_holds_without_the_swing_damper(paper_model, paper_design) -> None:
     """The paper's premise: the guard senses only its own pose and IMU. hover, 60 s, the
     default design (no swing damper). With the guard held the hang has a slow yaw swing,
@@ -130,6 +132,8 @@ def planar(paper_config):
 
 
 @pytest.mark.slow
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_the_damper_holds_the_swing_that_grows_without_it(planar) -> None:
     """hover, 20 s, planar span coupling. Without the damper the swing grows at the
     held-guard rate, 0.18 1/s (ln 1.033 x 5.5 Hz): measured 0.22 deg in the second second,
@@ -155,6 +159,8 @@ def test_the_damper_holds_the_swing_that_grows_without_it(planar) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_damping_pitch_too_holds_the_half_gait_pitch_swing(planar) -> None:
     """hover, 60 s, planar span coupling, K_roll = 15 1/s and K_yaw = 1 1/s, with and
     without the pitch channel. Aerobat's peak relative pitch about its mean (wingbeat
@@ -188,6 +194,7 @@ def test_damping_pitch_too_holds_the_half_gait_pitch_swing(planar) -> None:
     assert rms_after_20s(runs[1.0]) < rms_after_20s(runs[0.0])
 
 
+@pytest.mark.solver
 def test_codegen_exports_a_design_with_the_swing_damper_on(paper_model, paper_design) -> None:
     """The component of a design with the damper on carries its gains (float literals of the
     spec's, in include/aerobat_swing.h) and switches it on; one with every gain 0 is
