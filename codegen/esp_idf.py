@@ -37,6 +37,7 @@ from aerobat.codegen import allocation_c, report
 from aerobat.codegen.casadi_c import GeneratedC, float_literal, float_literals, generate, in_place_safe, renamed
 from aerobat.codegen.swing_c import swing_parameters, swing_values
 from aerobat.design.artefacts import Design
+from aerobat.design.compat import check_compatible
 from aerobat.design.law import NG, NX, OnboardLaw, onboard_law
 from aerobat.design.law import swing as sw
 from aerobat.design.law.ops import shared_function
@@ -300,9 +301,12 @@ def build_component(
     ------
     ValueError
         ``target`` is not one of :data:`TARGETS`.
+    IncompatibleDesign
+        ``design`` was made for another model (:func:`aerobat.design.compat.check_compatible`).
     """
     if target not in TARGETS:
         raise ValueError(f"target = {target!r}: must be one of {', '.join(TARGETS)}")
+    check_compatible(model.config, design)
     law = law or onboard_law(model, design)
     bnr = banner(model, design)
     fns = [

@@ -16,7 +16,8 @@
 Entry points and artefacts, importable from ``aerobat.design`` (``__all__``; each module
 imported on first use): :func:`~aerobat.design.pipeline.run_bounds` (Model -> Bounds, with
 the hang's stability), :func:`~aerobat.design.pipeline.run_design` (Bounds -> Design),
-:func:`~aerobat.design.pipeline.design_table`; the spec
+:func:`~aerobat.design.pipeline.design_table`,
+:func:`~aerobat.design.compat.check_compatible` (does a design belong to a model); the spec
 :class:`~aerobat.design.spec.DesignSpec`; the artefacts
 :class:`~aerobat.design.artefacts.bounds.Bounds`,
 :class:`~aerobat.design.artefacts.bounds.HangStability`,
@@ -27,6 +28,7 @@ the hang's stability), :func:`~aerobat.design.pipeline.run_design` (Bounds -> De
 (:class:`~aerobat.design.law.OnboardLaw`, :func:`~aerobat.design.law.onboard_law`); what
 the stages raise and warn (:class:`~aerobat.design.trim.TrimError`,
 :class:`~aerobat.design.bounds.BoundsError`, :class:`~aerobat.design.observer.SynthesisError`,
+:class:`~aerobat.design.compat.IncompatibleDesign`,
 :class:`~aerobat.design.floquet.HangAnalysisWarning`).
 """
 
@@ -39,6 +41,7 @@ from aerobat.lazy import lazy_exports
 if TYPE_CHECKING:
     from aerobat.design.artefacts import Bounds, Design, HangStability
     from aerobat.design.bounds import BoundsError
+    from aerobat.design.compat import IncompatibleDesign, check_compatible
     from aerobat.design.extended_state import ExtendedStateModel, extended_state_model
     from aerobat.design.floquet import HangAnalysisWarning
     from aerobat.design.law import OnboardLaw, onboard_law
@@ -52,6 +55,8 @@ _EXPORTS = {
     "run_bounds": "aerobat.design.pipeline",
     "run_design": "aerobat.design.pipeline",
     "design_table": "aerobat.design.pipeline",
+    "check_compatible": "aerobat.design.compat",
+    "IncompatibleDesign": "aerobat.design.compat",
     "DesignSpec": "aerobat.design.spec",
     "Bounds": "aerobat.design.artefacts",
     "Design": "aerobat.design.artefacts",
@@ -76,9 +81,11 @@ __all__ = [
     "HangAnalysisWarning",
     "HangStability",
     "HoverTrim",
+    "IncompatibleDesign",
     "OnboardLaw",
     "SynthesisError",
     "TrimError",
+    "check_compatible",
     "design_table",
     "extended_state_model",
     "onboard_law",

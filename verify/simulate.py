@@ -44,6 +44,7 @@ import casadi as ca
 import numpy as np
 
 from aerobat.design.artefacts import Design
+from aerobat.design.compat import check_compatible
 from aerobat.design.controller import Structure
 from aerobat.design.extended_state import ExtendedStateModel, extended_state_model, true_disturbance_along
 from aerobat.design.law import NG, NX, OnboardLaw, OnboardParameters, onboard_law
@@ -159,15 +160,12 @@ class Simulator:
 
         Raises
         ------
+        IncompatibleDesign
+            ``design`` was made for another model (:func:`aerobat.design.compat.check_compatible`).
         SimulationError
-            ``design`` was made for another configuration than ``model``'s, or
             ``substeps`` is not an integer >= 1.
         """
-        if design.config_hash != model.config.digest():
-            raise SimulationError(
-                f"design.json was made for config {design.config_hash!r}, the model is "
-                f"{model.config.digest()!r}: re-run `aerobat bounds` and `aerobat design` on this model"
-            )
+        check_compatible(model.config, design)
         if not (isinstance(substeps, int) and substeps >= 1):
             raise SimulationError(f"substeps = {substeps!r}: must be an integer >= 1")
         cfg = model.config

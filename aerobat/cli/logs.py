@@ -10,7 +10,7 @@ from pathlib import Path
 
 from aerobat.cli.exits import EXIT_FAILED, EXIT_OK
 from aerobat.design.artefacts import Design
-from aerobat.errors import ArtefactError, ConfigError
+from aerobat.errors import ConfigError
 from aerobat.io import write_into, write_json
 from aerobat.verify.logs import FlightLog
 
@@ -84,15 +84,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
             )
         nu = law.c.nu
     else:
+        from aerobat.design.compat import check_compatible
         from aerobat.design.law import onboard_law
         from aerobat.symbolic.model import load_model
 
         model = load_model(args.model)
-        if design.config_hash != model.config.digest():
-            raise ArtefactError(
-                f"{args.design} was made for config {design.config_hash!r}, the model in {args.model} is "
-                f"{model.config.digest()!r}"
-            )
+        check_compatible(model.config, design, str(args.design), f"the model in {args.model}")
         onboard = onboard_law(model, design)
         law = PythonReplay(onboard, design)
         nu = onboard.params.W.shape[1]

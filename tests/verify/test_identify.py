@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from aerobat.design.artefacts import Bounds
+from aerobat.design.compat import IncompatibleDesign
 from aerobat.design.pipeline import DesignSpec, run_design
 from aerobat.errors import ArtefactError
 from aerobat.verify.logs.flightlog import FlightLog
@@ -266,7 +267,7 @@ def test_a_too_short_log_or_a_foreign_design_is_refused(hover, paper_model, pape
     )
     with pytest.raises(IdentificationError, match="identification needs more than"):
         identify(short, paper_model, design=paper_design, progress=False)
-    with pytest.raises(IdentificationError, match="was made for config"):
+    with pytest.raises(IncompatibleDesign, match="was made for config"):
         identify(log, lumped_model, design=paper_design, progress=False)
 
 

@@ -206,7 +206,7 @@ def test_recover_from_10_cm_and_10_deg_off_with_everything_on(hover_run) -> None
 def test_gust_is_rejected_and_a_lost_run_says_why(hover_run) -> None:
     """The shipped gust (1 m/s along x at 5 s) is rejected: in the second 2-3 s after the
     step the position error is back under the hover bound (measured 1.5 mm). A gust the
-    closed loop cannot take (3 m/s, measured: lost at 7.4 s; 2 m/s at 9.5 s; 1.5 m/s runs to
+    closed loop cannot take (3 m/s, measured: lost at 7.4 s; 2 m/s at 9.4 s; 1.5 m/s runs to
     the end) stops the run with a message that says when, not with a NaN."""
     sim, _ = hover_run
     sc = dataclasses.replace(load_scenario("gust"), duration=8.0)

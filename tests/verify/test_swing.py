@@ -109,8 +109,8 @@ def test_the_default_hang_holds_without_the_swing_damper(paper_model, paper_desi
     default design (no swing damper). With the guard held the hang has a slow yaw swing,
     1.0026 per cycle, which would grow 2.2x in 60 s; the flying guard yields to it: Aerobat's
     peak roll and yaw per 10 s stay below 1 deg with no growth (measured on a 90 s run: yaw
-    0.26-0.50 deg, roll 0.32-0.42 deg; docs/model.md, "The rubber alone"), and the position
-    error after the settling meets the 5 mm target (measured 1.70 mm on the 20 s hover)."""
+    0.25-0.50 deg, roll 0.32-0.42 deg; docs/model.md, "The rubber alone"), and the position
+    error after the settling meets the 5 mm target (measured 1.67 mm on the 20 s hover)."""
     assert paper_design.spec.swing_damping_roll == paper_design.spec.swing_damping_yaw == 0.0
     scenario = dataclasses.replace(load_scenario("hover"), duration=60.0)
     r = Simulator.build(paper_model, paper_design).run(scenario)

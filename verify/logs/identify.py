@@ -37,6 +37,7 @@ from aerobat import __version__
 from aerobat.design.artefacts import Bounds, Design
 from aerobat.design.artefacts.bounds import Provenance
 from aerobat.design.bounds import DisturbanceBound
+from aerobat.design.compat import check_compatible
 from aerobat.design.extended_state import extended_state_model
 from aerobat.design.pipeline import bounds_artefact
 from aerobat.design.spec import DesignSpec
@@ -201,16 +202,16 @@ def identify(
 
     Raises
     ------
+    IncompatibleDesign
+        The design was made for another model (:func:`aerobat.design.compat.check_compatible`).
     IdentificationError
-        The design was made for another configuration, the log is shorter than the two
-        edges and a gait cycle, or a channel has no valid measurement.
+        The log is shorter than the two edges and a gait cycle, or a channel has no valid
+        measurement.
     """
     say = _Reporter(progress)
     cfg = model.config
-    if design is not None and design.config_hash != cfg.digest():
-        raise IdentificationError(
-            f"design.json was made for config {design.config_hash!r}, the model is {cfg.digest()!r}"
-        )
+    if design is not None:
+        check_compatible(cfg, design)
     f_gait = float(model.gait.frequency)
     n = len(log.t)
     if log.duration < 2 * edge + 1.0 / f_gait or n < 10:

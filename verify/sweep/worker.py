@@ -5,6 +5,7 @@ compiled controller it builds once per process, and one draw's row of ``runs.csv
 from __future__ import annotations
 
 import hashlib
+import json
 import tempfile
 import time
 from pathlib import Path
@@ -12,7 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from aerobat.config import config_from_dict
 from aerobat.design.artefacts import Design
+from aerobat.design.compat import check_compatible
 from aerobat.errors import ArtefactError
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.model import MODEL_JSON, model_folder
@@ -37,6 +40,11 @@ def bundle(model_dir: Path, design: Design) -> dict[str, Any]:
     if not (d / MODEL_JSON).is_file():
         raise ArtefactError(f"--model {model_dir}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first")
     files = {p.name: p.read_bytes() for p in sorted(d.iterdir()) if p.is_file()}
+    try:
+        config = config_from_dict(json.loads(files[MODEL_JSON])["parameters"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ArtefactError(f"--model {model_dir}: {MODEL_JSON} is not readable ({exc})") from exc
+    check_compatible(config, design, "the design", f"the model in {model_dir}")
     h = hashlib.sha256()
     for k, v in files.items():
         h.update(k.encode())
