@@ -19,7 +19,7 @@ guard's coordinates that Aerobat and its wings exert is the guard rows
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import casadi as ca
 import numpy as np
@@ -31,8 +31,26 @@ from aerobat.symbolic.linalg import cholesky_solve
 from aerobat.symbolic.plant import full_coordinates
 
 if TYPE_CHECKING:
-    from aerobat.design.trim import HoverTrim
     from aerobat.symbolic.model import Model
+
+
+class HeldTrim(Protocol):
+    """What the held-guard dynamics read of a hover trim (:class:`aerobat.design.trim.HoverTrim`,
+    whose stage runs these dynamics, so this module does not import it): the free coordinates
+    q_f (12), Aerobat's rates dq_u (6) and the lag states xi0 at phase 0, and the guard's
+    gravity term h_G(x_1*, 0) [N, N m]."""
+
+    @property
+    def q_f(self) -> np.ndarray: ...
+
+    @property
+    def dq_u(self) -> np.ndarray: ...
+
+    @property
+    def xi0(self) -> np.ndarray: ...
+
+    @property
+    def guard_bias(self) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -86,7 +104,7 @@ def body_symbols(model: Model) -> tuple[ca.SX, ca.SX, ca.SX]:
     return ca.SX.sym("q_u", nb), ca.SX.sym("dq_u", nb), ca.SX.sym("xi", n_xi)
 
 
-def held_guard_dynamics(model: Model, trim: HoverTrim, frequency: float) -> tuple[ca.Function, np.ndarray]:
+def held_guard_dynamics(model: Model, trim: HeldTrim, frequency: float) -> tuple[ca.Function, np.ndarray]:
     """``(f, s_0)``: the guard held at the trim and Aerobat free in its bands, as
     f(s, t) -> (s', x_3 without the guard's gravity term) on the body state s = (q_u, dq_u, xi),
     and the trim's body state s_0 (on the periodic orbit when the trim was refined by
@@ -102,7 +120,7 @@ def held_guard_dynamics(model: Model, trim: HoverTrim, frequency: float) -> tupl
 
 
 def held_guard_run(
-    model: Model, trim: HoverTrim, frequency: float, cycles: int = 6, steps_per_cycle: int = 400
+    model: Model, trim: HeldTrim, frequency: float, cycles: int = 6, steps_per_cycle: int = 400
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, x_3(t), body states (q_u, dq_u, xi) at t) with the guard held at the trim and
     Aerobat free in its bands (:func:`held_guard_dynamics`), started from the trim's body state."""

@@ -10,7 +10,6 @@ import numpy as np
 from aerobat.config import RigidBodyConfig
 from aerobat.design.artefacts import Design
 from aerobat.design.controller import Structure
-from aerobat.design.law.swing import GAIN_FIELDS
 from aerobat.design.spec import GUARD_CHANNELS, DesignSpec
 from aerobat.symbolic import coordinates as co
 
@@ -24,6 +23,11 @@ STATUS_INNOVATION_LIMITED = 16
 #: |yaw reference| [rad] beyond which ``thrust`` falls back (status bit 8), as for a
 #: non-finite one: 160 turns, where single precision still resolves 6e-5 rad
 YAW_REFERENCE_RANGE = 1000.0
+
+
+#: the design spec's fields of the swing damper's gains, in the order of its channels
+#: (roll, pitch, yaw: :data:`aerobat.design.law.swing.CHANNELS`)
+GAIN_FIELDS = ("swing_damping_roll", "swing_damping_pitch", "swing_damping_yaw")
 
 
 def _per_channel(position: float, attitude: float) -> tuple[float, ...]:

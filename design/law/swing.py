@@ -53,6 +53,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from aerobat.design.law.parameters import GAIN_FIELDS
 from aerobat.design.spec import DesignSpec
 from aerobat.symbolic import coordinates as co
 
@@ -67,8 +68,6 @@ NOTCH_DAMPING = 0.2
 NOTCH_HARMONICS = (1, 2, 3)
 #: the guard coordinates whose acceleration reference the damper drives: roll, pitch, yaw
 CHANNELS = tuple(co.GUARD_NAMES.index(f"guard_{a}") for a in ("roll", "pitch", "yaw"))
-#: the design spec's fields of its gains, in the order of CHANNELS
-GAIN_FIELDS = ("swing_damping_roll", "swing_damping_pitch", "swing_damping_yaw")
 #: the Aerobat coordinates it measures (relative to the mount): roll, pitch, yaw
 MEASURED = ("body_roll", "body_pitch", "body_yaw")
 #: the largest relative angle taken as a measurement [rad]: pi as a float (what the C compares with)

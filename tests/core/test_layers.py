@@ -34,14 +34,7 @@ LAYERS = ("core", "symbolic", "design", "codegen", "verify", "cli")
 NOT_INSTALLED = ("tools", "tests", "conftest", "tests_helpers", "benchmarks", "setup")
 #: import cycles that are known and not broken yet, each the set of its modules: whoever
 #: breaks one removes its entry (the cycle test fails on an entry that is no longer a cycle)
-KNOWN_CYCLES = (
-    # Aerobat's body dynamics take the hover trim's type, the trim runs the body dynamics
-    # (design/body.py imports HoverTrim under TYPE_CHECKING)
-    frozenset({"aerobat.design.body", "aerobat.design.trim"}),
-    # the onboard law's parameters take the swing damper's gains, the damper's gains are
-    # read from the parameters (design/law/swing.py imports OnboardParameters under TYPE_CHECKING)
-    frozenset({"aerobat.design.law.parameters", "aerobat.design.law.swing"}),
-)
+KNOWN_CYCLES: tuple[frozenset[str], ...] = ()
 
 
 @dataclass(frozen=True)
