@@ -64,6 +64,27 @@ def test_demo_runs_the_pipeline(demo_build) -> None:
 
 @pytest.mark.solver
 @pytest.mark.closed_loop
+def test_the_readme_status_table_is_the_demos(demo_build) -> None:
+    """The README's "Status" rows for hover and recover are what the demo measures: RMS
+    position and attitude within 10 % (the design's solver path may differ in the last
+    digits between machines; a changed model or default moves them by more, as the
+    fading span coupling moved hover from 1.89 to 1.67 mm)."""
+    import re
+
+    from conftest import REPO
+
+    build, _ = demo_build
+    readme = (REPO / "README.md").read_text()
+    for name in ("hover", "recover"):
+        row = re.search(rf"^\| `{name}`[^|]*\| ([0-9.]+) mm \| ([0-9.]+)° \|", readme, flags=re.M)
+        assert row, f"README.md: no status row for {name}"
+        m = json.loads((build / "results" / name / "metrics.json").read_text())
+        assert float(row.group(1)) == pytest.approx(1e3 * m["rms_position_m"], rel=0.1), name
+        assert float(row.group(2)) == pytest.approx(np.degrees(m["rms_attitude_rad"]), rel=0.1), name
+
+
+@pytest.mark.solver
+@pytest.mark.closed_loop
 def test_simulate_and_codegen_from_files_and_bad_input(demo_build, tmp_path: Path, capsys) -> None:
     build, _ = demo_build
     sc = tmp_path / "short.toml"
