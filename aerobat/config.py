@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -227,24 +227,24 @@ class Config:
 
     def digest(self) -> str:
         """SHA-256 of the canonical JSON of the resolved configuration, without the fields
-        of :data:`DIGEST_OMITTED_AT_DEFAULT` that are at their default and without
-        ``aero.span_coupling`` where it leaves the model as it was (another model than
-        ``separated``, or ``"planar"``): options added later that leave the model as it was
-        keep the hashes of the files made before them."""
+        of :data:`DIGEST_OMITTED` where they leave the model as it was: options added later
+        that leave the model as it was keep the hashes of the files made before them."""
         d = self.to_dict()
-        for table, key, default in DIGEST_OMITTED_AT_DEFAULT:
-            if d[table][key] == default:
+        for table, key, leaves_model in DIGEST_OMITTED:
+            if leaves_model(d[table]):
                 del d[table][key]
-        # the span coupling shapes only the separated-flow model; "planar" is that model as it
-        # was before the option: both leave the model, and so the hash, as it was
-        if d["aero"]["model"] != "separated" or d["aero"]["span_coupling"] == "planar":
-            del d["aero"]["span_coupling"]
         text = json.dumps(d, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-#: (table, key, default) of the fields that :meth:`Config.digest` leaves out at their default
-DIGEST_OMITTED_AT_DEFAULT: tuple[tuple[str, str, Any], ...] = (("aero", "added_mass", False),)
+#: (table, key, leaves_model) of the fields that :meth:`Config.digest` leaves out where
+#: ``leaves_model(table)`` says they leave the model as it was before the field existed:
+#: ``aero.added_mass`` off; ``aero.span_coupling`` with another model than ``separated``
+#: (which it does not shape) or ``"planar"`` (the separated model as it was)
+DIGEST_OMITTED: tuple[tuple[str, str, Callable[[dict[str, Any]], bool]], ...] = (
+    ("aero", "added_mass", lambda t: t["added_mass"] is False),
+    ("aero", "span_coupling", lambda t: t["model"] != "separated" or t["span_coupling"] == "planar"),
+)
 
 
 # --- rules over several fields (aerobat.schema.cross_rule; listed in the reference) -----

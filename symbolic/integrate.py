@@ -17,9 +17,11 @@ repeating its code).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
 
 def rk4_step(rhs: ca.Function, h: float, name: str = "rk4", time: int = 1, kind: str | None = None) -> ca.Function:
@@ -63,3 +65,16 @@ def rk4_accumulate(
     if not (isinstance(steps, int) and steps >= 1):
         raise ValueError(f"steps = {steps!r}: must be an integer >= 1")
     return rk4_step(rhs, h, step_name, time, kind).mapaccum(name, steps, [0, time], [0, 1])
+
+
+def affine_fixed_point(end_of: Callable[[np.ndarray], np.ndarray], n: int) -> np.ndarray:
+    """The fixed point z* = Phi z* + b of an affine map on R^n (one cycle of the aerodynamic
+    lag states with the kinematics prescribed: RK4 keeps it affine), from one batched call
+    ``end_of(Z)`` on the n + 1 columns Z = [0, e_1, ..., e_n]: b = end_of(0),
+    Phi e_j = end_of(e_j) - b; n = 0 gives the empty vector."""
+    if n == 0:
+        return np.zeros(0)
+    ends = np.asarray(end_of(np.hstack([np.zeros((n, 1)), np.eye(n)])), float)
+    b = ends[:, 0]
+    Phi = ends[:, 1:] - b[:, None]
+    return np.asarray(np.linalg.solve(np.eye(n) - Phi, b))

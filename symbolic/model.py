@@ -319,6 +319,27 @@ def model_folder(folder: str | Path) -> Path:
     return folder
 
 
+def _read_model_json(folder: Path) -> tuple[dict[str, Any], Config]:
+    """model.json of a model folder and its configuration, checked against its hash."""
+    meta_path = folder / MODEL_JSON
+    meta = read_json_artefact(
+        meta_path,
+        SCHEMA_VERSION,
+        missing=f"{folder}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first",
+        wrong_schema=f"{meta_path}: schema_version = {{found!r}}, this toolbox reads {SCHEMA_VERSION}",
+    )
+    cfg = config_from_dict(meta["parameters"])
+    if cfg.digest() != meta["config_hash"]:
+        raise ArtefactError(f"{meta_path}: config_hash does not match its parameters (edited by hand?)")
+    return meta, cfg
+
+
+def model_config(folder: str | Path) -> Config:
+    """The configuration of a saved model folder (its model.json, checked as
+    :func:`load_model` checks it), without loading its Functions."""
+    return _read_model_json(model_folder(folder))[1]
+
+
 def load_model(folder: str | Path) -> Model:
     """Load a model folder written by :func:`save_model`.
 
@@ -339,16 +360,7 @@ def load_model(folder: str | Path) -> Model:
         match the stored configuration, or a missing Function file.
     """
     folder = model_folder(folder)
-    meta_path = folder / MODEL_JSON
-    meta = read_json_artefact(
-        meta_path,
-        SCHEMA_VERSION,
-        missing=f"{folder}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first",
-        wrong_schema=f"{meta_path}: schema_version = {{found!r}}, this toolbox reads {SCHEMA_VERSION}",
-    )
-    cfg = config_from_dict(meta["parameters"])
-    if cfg.digest() != meta["config_hash"]:
-        raise ArtefactError(f"{meta_path}: config_hash does not match its parameters (edited by hand?)")
+    meta, cfg = _read_model_json(folder)
     functions = {}
     for name, info in meta["functions"].items():
         path = folder / info["file"]

@@ -45,7 +45,7 @@ import numpy as np
 from aerobat.symbolic import coordinates as co
 from aerobat.symbolic.aero.select import broadside_coefficient, make_strip_model
 from aerobat.symbolic.aero.strips import strip_layout
-from aerobat.symbolic.integrate import rk4_accumulate
+from aerobat.symbolic.integrate import affine_fixed_point, rk4_accumulate
 from aerobat.symbolic.kinematics import named_points
 from aerobat.symbolic.model import Model
 from aerobat.symbolic.plant import full_coordinates
@@ -166,18 +166,10 @@ def strip_model_damping(model: Model, steps_per_cycle: int = 400) -> np.ndarray:
 
 
 def _periodic_start(cycle: ca.Function, n_xi: int, dqf: np.ndarray) -> np.ndarray:
-    """The lag states at t = 0 on the periodic orbit: the cycle map is affine in xi with the
-    kinematics prescribed (as :func:`aerobat.symbolic.aero.flapping.held_gait`), so
-    b = map(0), Phi e_j = map(e_j) - b, from one batched call."""
-    if n_xi == 0:
-        return np.zeros(0)
+    """The lag states at t = 0 on the periodic orbit (the cycle map is affine in xi with the
+    kinematics prescribed, :func:`aerobat.symbolic.integrate.affine_fixed_point`)."""
     steps = cycle.size_out(0)[1]
-    starts = np.hstack([np.zeros((n_xi, 1)), np.eye(n_xi)])
-    X = np.array(cycle.map(n_xi + 1)(starts, 0.0, dqf)[0])
-    ends = X[:, steps - 1 :: steps]
-    b = ends[:, 0]
-    Phi = ends[:, 1:] - b[:, None]
-    return np.linalg.solve(np.eye(n_xi) - Phi, b)
+    return affine_fixed_point(lambda Z: np.array(cycle.map(n_xi + 1)(Z, 0.0, dqf)[0])[:, steps - 1 :: steps], n_xi)
 
 
 def blade_element_damping(

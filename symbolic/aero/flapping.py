@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from aerobat.symbolic import coordinates as co
-from aerobat.symbolic.integrate import rk4_accumulate
+from aerobat.symbolic.integrate import affine_fixed_point, rk4_accumulate
 from aerobat.symbolic.model import Model
 from aerobat.symbolic.plant import full_coordinates
 
@@ -74,12 +74,7 @@ def held_gait(
     z: np.ndarray = np.zeros(n_xi)
     t0 = 0.0
     if periodic_start and n_xi:
-        # the map is affine in xi: b = map(0), Phi e_j = map(e_j) - b (one batched call)
-        starts = np.hstack([np.zeros((n_xi, 1)), np.eye(n_xi)])
-        ends = np.array(cycle_end.map(n_xi + 1)(starts, 0.0, qf))
-        b = ends[:, 0]
-        Phi = ends[:, 1:] - b[:, None]
-        z = np.linalg.solve(np.eye(n_xi) - Phi, b)
+        z = affine_fixed_point(lambda Z: np.array(cycle_end.map(n_xi + 1)(Z, 0.0, qf)), n_xi)
     xi_start = np.array(z, dtype=float)
     ts, FM = [], []
     for _ in range(cycles):

@@ -5,7 +5,6 @@ compiled controller it builds once per process, and one draw's row of ``runs.csv
 from __future__ import annotations
 
 import hashlib
-import json
 import tempfile
 import time
 from pathlib import Path
@@ -13,12 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from aerobat.config import config_from_dict
 from aerobat.design.artefacts import Design
 from aerobat.design.compat import check_compatible
 from aerobat.errors import ArtefactError
 from aerobat.symbolic import coordinates as co
-from aerobat.symbolic.model import MODEL_JSON, model_folder
+from aerobat.symbolic.model import MODEL_JSON, model_config, model_folder
 from aerobat.verify.scenario import load_scenario
 from aerobat.verify.sweep.draws import draw, perturbation_of, scenario_for
 from aerobat.verify.sweep.spec import SweepSpec
@@ -40,11 +38,7 @@ def bundle(model_dir: Path, design: Design) -> dict[str, Any]:
     if not (d / MODEL_JSON).is_file():
         raise ArtefactError(f"--model {model_dir}: not a model folder (no {MODEL_JSON}); run `aerobat derive` first")
     files = {p.name: p.read_bytes() for p in sorted(d.iterdir()) if p.is_file()}
-    try:
-        config = config_from_dict(json.loads(files[MODEL_JSON])["parameters"])
-    except (ValueError, KeyError, TypeError) as exc:
-        raise ArtefactError(f"--model {model_dir}: {MODEL_JSON} is not readable ({exc})") from exc
-    check_compatible(config, design, "the design", f"the model in {model_dir}")
+    check_compatible(model_config(d), design, "the design", f"the model in {model_dir}")
     h = hashlib.sha256()
     for k, v in files.items():
         h.update(k.encode())
